@@ -1,0 +1,134 @@
+"""The ``target-tracker`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from sim_fixtures.scenario import SCENARIO_DIR, ScenarioError, load_scenario, resolve_scenario_path
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="target-tracker", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    sim = sub.add_parser("sim", help="run a scenario in the simulator alone and optionally record a fixture stream")
+    sim.add_argument("scenario", help="scenario file, or the name of a shipped one (see `scenario list`)")
+    sim.add_argument("--record", type=Path, metavar="DIR", help="write a fixture stream to DIR")
+    sim.add_argument("--max-ticks", type=int, metavar="N", help="stop after N ticks")
+    sim.add_argument("--rgb-format", choices=("png", "jpeg"), default="png",
+                     help="RGB images in the recording: png (lossless, default) or jpeg (smaller)")
+    sim.add_argument("--report", type=Path, metavar="FILE", help="write the run summary as JSON")
+    sim.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    sc = sub.add_parser("scenario", help="list and validate scenario files")
+    sc_sub = sc.add_subparsers(dest="action", required=True, metavar="ACTION")
+    val = sc_sub.add_parser("validate", help="check scenario files; one line per problem, exit status 2 if any")
+    val.add_argument("files", nargs="+", help="scenario files or shipped scenario names")
+    sc_sub.add_parser("list", help="list the shipped scenarios")
+
+    rec = sub.add_parser("recording", help="inspect and verify recorded fixture streams")
+    rec_sub = rec.add_subparsers(dest="action", required=True, metavar="ACTION")
+    info = rec_sub.add_parser("info", help="summarise a recording without decoding images")
+    info.add_argument("dir", type=Path)
+    ver = rec_sub.add_parser("verify", help="read every frame; report the first broken one")
+    ver.add_argument("dir", type=Path)
+    return p
+
+
+def _validate(files: Sequence[str]) -> int:
+    from sim_fixtures.validate import problems_in_file
+
+    bad = 0
+    for f in files:
+        try:
+            path = resolve_scenario_path(f)
+        except ScenarioError as exc:
+            print(exc.problems[0])
+            bad += 1
+            continue
+        found = problems_in_file(path)
+        if found:
+            bad += 1
+            for line in found:
+                print(f"{path}: {line}")
+        else:
+            print(f"{path}: ok")
+    return 2 if bad else 0
+
+
+def _scenario_list() -> int:
+    for path in sorted(SCENARIO_DIR.glob("*.toml")):
+        try:
+            s = load_scenario(path)
+            print(f"{s.name:18s} {s.duration_s:6.1f} s  robots: {', '.join(r.name for r in s.robots):20s} "
+                  f"{s.description}")
+        except ScenarioError as exc:
+            print(f"{path.stem:18s} INVALID: {exc}")
+    return 0
+
+
+def _sim(args: argparse.Namespace) -> int:
+    from app.sim_command import run_sim
+
+    scenario = load_scenario(args.scenario)
+    if args.max_ticks is not None and args.max_ticks < 1:
+        print("--max-ticks must be at least 1", file=sys.stderr)
+        return 2
+    out = run_sim(scenario, record=args.record, max_ticks=args.max_ticks, rgb_format=args.rgb_format,
+                  report=args.report, progress=not args.quiet)
+    print(f"{out['scenario']}: {out['ticks']} ticks ({out['sim_time_s']:.1f} s simulated) in {out['wall_s']:.1f} s; "
+          f"tick {out['tick_ms_median']:.1f} ms median ({out['realtime_factor']:.1f}x real time)")
+    for name, r in out["robots"].items():
+        print(f"  {name}: collisions on {r['collision_ticks']} ticks, odometry drift {r['odometry_drift_m']:.3f} m, "
+              f"{r['marker_fixes']} marker fixes, target visible {json.dumps(r['target_visible_share'])}")
+    if args.record:
+        print(f"  recording: {args.record}")
+    if args.report:
+        print(f"  report: {args.report}")
+    return 0
+
+
+def _recording(args: argparse.Namespace) -> int:
+    from sim_fixtures.recording import RecordingError, open_stream, summarise
+
+    if args.action == "info":
+        print(json.dumps(summarise(args.dir), indent=2))
+        return 0
+    try:
+        src = open_stream(args.dir, strict=False)
+    except RecordingError as exc:
+        print(exc, file=sys.stderr)
+        return 1
+    n = sum(1 for _ in src)
+    if src.errors:
+        print(f"{n} good ticks, then: {src.errors[0]}")
+        return 1
+    print(f"{args.dir}: {n} ticks, all intact{'' if src.complete else ' (recording was not closed: incomplete)'}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "scenario":
+            return _validate(args.files) if args.action == "validate" else _scenario_list()
+        if args.command == "sim":
+            return _sim(args)
+        if args.command == "recording":
+            return _recording(args)
+    except ScenarioError as exc:
+        for line in exc.problems:
+            print(f"{exc.source}: {line}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    return 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,244 @@
+"""The simulated world: scripted paths, bodies of people and robots as render primitives, materials, collisions.
+
+Bodies are built from vertical boxes, cylinders and a sphere (see :mod:`sim_fixtures.render`): a
+person has two legs that swing with the gait, a torso turned to the walking direction, two arms
+that swing against the legs, a neck and a head; a robot is a three-wheel holonomic base
+(Robotino-like: round body, bumper, three wheels at 120 degrees, deck) with a mast and a camera head.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim_fixtures.render import CEILING, FIRST_FREE_ID, FLOOR, WALL0, Prim
+from sim_fixtures.scenario import Obstacle, World
+from sim_fixtures.textures import FLOOR_KINDS, WALL_KINDS
+
+HUMAN_RADIUS_M = 0.25
+ROBOT_TARGET_RADIUS_M = 0.19
+STRIDE_M = 1.3
+
+
+def wrap_angle(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+class ScriptedPath:
+    """Piecewise-linear motion through waypoints at constant speed, pausing at each waypoint, optionally looping."""
+
+    def __init__(self, waypoints, speed: float, loop: bool, pause_s: float = 0.0, start_delay_s: float = 0.0):
+        self.points = [tuple(map(float, w)) for w in waypoints]
+        self.speed, self.loop, self.pause, self.delay = float(speed), bool(loop), float(pause_s), float(start_delay_s)
+        pts = self.points + ([self.points[0]] if loop and len(self.points) > 2 else [])
+        self.segments = []  # (start time, travel time, p0, p1, heading, distance before)
+        t, dist = 0.0, 0.0
+        for p0, p1 in zip(pts[:-1], pts[1:], strict=True):
+            length = math.dist(p0, p1)
+            if length < 1e-9:
+                continue
+            travel = length / self.speed
+            self.segments.append((t, travel, p0, p1, math.atan2(p1[1] - p0[1], p1[0] - p0[0]), dist))
+            t += travel + self.pause
+            dist += length
+        self.cycle_s, self.cycle_m = t, dist
+        if len(self.points) == 2 and loop:  # there and back
+            back = ScriptedPath(self.points[::-1], speed, False, pause_s)
+            for (t0, tr, p0, p1, h, d) in back.segments:
+                self.segments.append((t0 + self.cycle_s, tr, p0, p1, h, d + self.cycle_m))
+            self.cycle_s, self.cycle_m = self.cycle_s * 2, self.cycle_m * 2
+
+    def state(self, t: float) -> tuple[float, float, float, float, float]:
+        """(x, y, heading, speed, distance travelled) at time t."""
+        if not self.segments:
+            x, y = self.points[0]
+            return x, y, 0.0, 0.0, 0.0
+        t = t - self.delay
+        if t <= 0:
+            x, y = self.points[0]
+            return x, y, self.segments[0][4], 0.0, 0.0
+        laps = 0
+        if self.loop and self.cycle_s > 0:
+            laps, t = divmod(t, self.cycle_s)
+        for (t0, travel, p0, p1, heading, before) in reversed(self.segments):
+            if t >= t0:
+                f = min((t - t0) / travel, 1.0)
+                moving = f < 1.0
+                x, y = p0[0] + f * (p1[0] - p0[0]), p0[1] + f * (p1[1] - p0[1])
+                travelled = laps * self.cycle_m + before + f * math.dist(p0, p1)
+                return x, y, heading, self.speed if moving else 0.0, travelled
+        x, y = self.points[0]
+        return x, y, self.segments[0][4], 0.0, 0.0
+
+
+@dataclass(frozen=True)
+class Material:
+    texture: str
+    rgb: tuple[int, int, int] | None
+    temperature_c: float
+    thermal_texture_c: float = 0.4  # amplitude of the texture in the thermal image
+
+
+class MaterialTable:
+    """Object ids and their materials; ids are indices into the per-object lookup tables the renderer uses."""
+
+    def __init__(self) -> None:
+        self.materials: list[Material] = []
+        self.obj_material: list[int] = []
+        self.obj_names: list[str] = []
+
+    def add_material(self, m: Material) -> int:
+        self.materials.append(m)
+        return len(self.materials) - 1
+
+    def add_object(self, name: str, material: int) -> int:
+        self.obj_material.append(material)
+        self.obj_names.append(name)
+        return len(self.obj_material) - 1
+
+
+HUMAN_PARTS = ("leg_l", "leg_r", "torso", "arm_l", "arm_r", "neck", "head")
+ROBOT_PARTS = ("body", "bumper", "deck", "wheel0", "wheel1", "wheel2", "mast", "camera")
+
+
+class Body:
+    """A person or robot: its object ids and its primitives at a pose."""
+
+    def __init__(self, kind: str, actor_index: int, table: MaterialTable, rng: np.random.Generator, ambient: float,
+                 color: tuple[int, int, int] | None = None, height_m: float = 1.75, name: str = "") -> None:
+        self.kind, self.actor, self.height = kind, actor_index, height_m
+        self.radius = HUMAN_RADIUS_M if kind == "human" else ROBOT_TARGET_RADIUS_M
+        self.ids: dict[str, int] = {}
+        if kind == "human":
+            skin = tuple(int(v) for v in rng.choice([[224, 172, 140], [198, 134, 96], [141, 85, 36], [255, 219, 172]]))
+            shirt = color or tuple(int(v) for v in rng.integers(30, 230, 3))
+            trousers = tuple(int(v) for v in rng.integers(20, 140, 3))
+            mats = {
+                "leg": table.add_material(Material("fabric", trousers, 29.0, 0.8)),
+                "torso": table.add_material(Material("fabric", shirt, 31.0, 1.0)),
+                "arm": table.add_material(Material("fabric", shirt, 32.0, 1.0)),
+                "skin": table.add_material(Material("skin", skin, 34.5, 0.3)),
+            }
+            part_mat = {"leg_l": "leg", "leg_r": "leg", "torso": "torso", "arm_l": "arm", "arm_r": "arm",
+                        "neck": "skin", "head": "skin"}
+            for part in HUMAN_PARTS:
+                self.ids[part] = table.add_object(f"{name}.{part}", mats[part_mat[part]])
+        else:
+            body_rgb = color or tuple(int(v) for v in rng.integers(60, 240, 3))
+            mats = {
+                "body": table.add_material(Material("plastic", body_rgb, ambient + 5.0, 0.5)),
+                "bumper": table.add_material(Material("rubber", (40, 40, 45), ambient + 4.0, 0.3)),
+                "deck": table.add_material(Material("plastic", (200, 200, 205), ambient + 6.0, 0.3)),
+                "wheel": table.add_material(Material("rubber", (25, 25, 25), 42.0, 1.5)),  # warm motors
+                "mast": table.add_material(Material("metal", (170, 170, 175), ambient + 3.0, 0.2)),
+                "camera": table.add_material(Material("plastic", (30, 30, 35), 36.0, 0.5)),
+            }
+            for part in ROBOT_PARTS:
+                key = "wheel" if part.startswith("wheel") else part
+                self.ids[part] = table.add_object(f"{name}.{part}", mats[key])
+
+    @property
+    def id_range(self) -> tuple[int, int]:
+        ids = list(self.ids.values())
+        return min(ids), max(ids) + 1
+
+    def prims(self, x: float, y: float, heading: float, travelled: float = 0.0, moving: bool = False) -> list[Prim]:
+        if self.kind == "human":
+            return self._human(x, y, heading, travelled, moving)
+        return self._robot(x, y, heading)
+
+    def _human(self, x, y, heading, travelled, moving) -> list[Prim]:
+        s = self.height / 1.75
+        c, sn = math.cos(heading), math.sin(heading)
+        swing = 0.16 * s * math.sin(2 * math.pi * travelled / STRIDE_M) if moving else 0.0
+
+        def at(fwd: float, left: float) -> tuple[float, float]:
+            return x + c * fwd - sn * left, y + sn * fwd + c * left
+
+        a, ids = self.actor, self.ids
+        hip, shoulder = 0.50 * self.height, 0.82 * self.height
+        lx, ly = at(swing, 0.10 * s)
+        rx, ry = at(-swing, -0.10 * s)
+        alx, aly = at(-0.8 * swing, 0.235 * s)
+        arx, ary = at(0.8 * swing, -0.235 * s)
+        hx, hy = at(0.01, 0.0)
+        head_r = 0.105 * s
+        return [
+            Prim("cyl", lx, ly, 0.0, hip, 0.065 * s, obj=ids["leg_l"], actor=a),
+            Prim("cyl", rx, ry, 0.0, hip, 0.065 * s, obj=ids["leg_r"], actor=a),
+            Prim("box", x, y, hip - 0.04, shoulder, 0.11 * s, 0.19 * s, heading, obj=ids["torso"], actor=a),
+            Prim("cyl", alx, aly, hip - 0.02, shoulder, 0.045 * s, obj=ids["arm_l"], actor=a),
+            Prim("cyl", arx, ary, hip - 0.02, shoulder, 0.045 * s, obj=ids["arm_r"], actor=a),
+            Prim("cyl", x, y, shoulder - 0.01, shoulder + 0.06 * s, 0.05 * s, obj=ids["neck"], actor=a),
+            Prim("sphere", hx, hy, self.height - 2 * head_r, self.height, head_r, obj=ids["head"], actor=a),
+        ]
+
+    def _robot(self, x, y, heading) -> list[Prim]:
+        a, ids = self.actor, self.ids
+        prims = [
+            Prim("cyl", x, y, 0.04, 0.21, 0.185, obj=ids["body"], actor=a),
+            Prim("cyl", x, y, 0.03, 0.08, 0.19, obj=ids["bumper"], actor=a),
+            Prim("cyl", x, y, 0.21, 0.235, 0.17, obj=ids["deck"], actor=a),
+        ]
+        for i in range(3):
+            ang = heading + math.pi / 3 + i * 2 * math.pi / 3
+            wx, wy = x + 0.15 * math.cos(ang), y + 0.15 * math.sin(ang)
+            prims.append(Prim("box", wx, wy, 0.0, 0.08, 0.02, 0.045, ang, obj=ids[f"wheel{i}"], actor=a))
+        mx, my = x - 0.06 * math.cos(heading), y - 0.06 * math.sin(heading)
+        prims.append(Prim("cyl", mx, my, 0.235, 0.42, 0.018, obj=ids["mast"], actor=a))
+        prims.append(Prim("box", mx, my, 0.42, 0.46, 0.025, 0.09, heading, obj=ids["camera"], actor=a))
+        return prims
+
+
+def build_world_materials(world: World, rng: np.random.Generator) -> tuple[MaterialTable, list[Prim]]:
+    """Floor, ceiling, walls and static obstacles, with ids FLOOR, CEILING, WALL0..WALL0+3, then obstacles."""
+    table = MaterialTable()
+    amb = world.ambient_c
+    floor_kind = world.floor_texture or str(rng.choice(FLOOR_KINDS))
+    wall_kind = world.wall_texture or str(rng.choice(WALL_KINDS))
+    floor = table.add_material(Material(floor_kind, None, amb - 1.5, 0.4))
+    ceiling = table.add_material(Material("plaster", (235, 235, 230), amb + 1.0, 0.2))
+    wall = table.add_material(Material(wall_kind, None, amb, 0.5))
+    assert table.add_object("floor", floor) == FLOOR
+    assert table.add_object("ceiling", ceiling) == CEILING
+    for i in range(4):
+        assert table.add_object(f"wall{i}", wall) == WALL0 + i
+    prims = []
+    for i, ob in enumerate(world.obstacles):
+        kind = "cardboard" if ob.kind == "box" and ob.color is None and rng.random() < 0.5 else (
+            str(rng.choice(["plastic", "metal", "panels"])))
+        temp = amb if ob.temperature_c is None else ob.temperature_c
+        amp = 2.0 if ob.temperature_c is not None and ob.temperature_c > amb + 5 else 0.4
+        mat = table.add_material(Material(kind, ob.color, temp, amp))
+        oid = table.add_object(ob.name or f"obstacle{i}", mat)
+        prims.append(obstacle_prim(ob, oid))
+    assert len(table.obj_material) == FIRST_FREE_ID + len(world.obstacles)
+    return table, prims
+
+
+def obstacle_prim(ob: Obstacle, obj: int) -> Prim:
+    x, y = ob.center_m
+    if ob.kind == "box":
+        sx, sy, sz = ob.size_m
+        return Prim("box", x, y, 0.0, sz, sx / 2, sy / 2, math.radians(ob.yaw_deg), obj=obj)
+    radius, height = ob.size_m
+    return Prim("cyl", x, y, 0.0, height, radius, obj=obj)
+
+
+def circle_hits_obstacle(x: float, y: float, r: float, ob: Obstacle) -> bool:
+    """Does a circle (robot footprint) overlap an obstacle's footprint?"""
+    cx, cy = ob.center_m
+    if ob.kind == "cylinder":
+        return math.hypot(x - cx, y - cy) < r + ob.size_m[0]
+    yaw = math.radians(ob.yaw_deg)
+    c, s = math.cos(yaw), math.sin(yaw)
+    lx, ly = c * (x - cx) + s * (y - cy), -s * (x - cx) + c * (y - cy)
+    qx = max(abs(lx) - ob.size_m[0] / 2, 0.0)
+    qy = max(abs(ly) - ob.size_m[1] / 2, 0.0)
+    return math.hypot(qx, qy) < r
+
+
+def circle_hits_walls(x: float, y: float, r: float, size: tuple[float, float]) -> bool:
+    return x - r < 0 or y - r < 0 or x + r > size[0] or y + r > size[1]
