@@ -30,6 +30,35 @@ def _parser() -> argparse.ArgumentParser:
     val.add_argument("files", nargs="+", help="scenario files or shipped scenario names")
     sc_sub.add_parser("list", help="list the shipped scenarios")
 
+    ds = sub.add_parser("dataset", help="render a synthetic detection dataset in the YOLO layout")
+    ds.add_argument("--out", type=Path, required=True, metavar="DIR")
+    ds.add_argument("--n", type=int, required=True, metavar="N", help="number of images")
+    ds.add_argument("--seed", type=int, default=0, metavar="S")
+    ds.add_argument("--modality", choices=("rgb", "thermal"), default="rgb",
+                    help="rgb: person and robot from the stereo camera; thermal: person from perspective and ring "
+                         "thermal cameras")
+    ds.add_argument("--split", default="0.8,0.1,0.1", metavar="TRAIN,VAL,TEST",
+                    help="fractions for the train, val and test splits (default 0.8,0.1,0.1)")
+    ds.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    tr = sub.add_parser("train", help="train the YOLO-style detector and export ONNX (needs the train extra)")
+    try:
+        from models.training.train import add_arguments as add_train_arguments
+    except ImportError:  # torch is not installed: the command explains how to get it
+        tr.add_argument("rest", nargs=argparse.REMAINDER)
+    else:
+        add_train_arguments(tr)
+
+    det = sub.add_parser("detector", help="evaluate detectors")
+    det_sub = det.add_subparsers(dest="action", required=True, metavar="ACTION")
+    ev = det_sub.add_parser("eval", help="mAP, precision, recall and latency on one split of a dataset")
+    try:  # TEMP-GUARD until app/detector_eval.py lands
+        from app.detector_eval import add_arguments as add_eval_arguments
+
+        add_eval_arguments(ev)
+    except ImportError:
+        pass
+
     rec = sub.add_parser("recording", help="inspect and verify recorded fixture streams")
     rec_sub = rec.add_subparsers(dest="action", required=True, metavar="ACTION")
     info = rec_sub.add_parser("info", help="summarise a recording without decoding images")
@@ -111,6 +140,32 @@ def _recording(args: argparse.Namespace) -> int:
     return 0
 
 
+def _dataset(args: argparse.Namespace) -> int:
+    from sim_fixtures.dataset import DatasetSpec, generate, parse_split
+
+    try:
+        spec = DatasetSpec(args.out, args.n, args.seed, args.modality, parse_split(args.split))
+        meta = generate(spec, progress=not args.quiet)
+    except ValueError as exc:
+        print(f"dataset: {exc}", file=sys.stderr)
+        return 2
+    for split, c in meta["counts"].items():
+        if c["images"]:
+            boxes = ", ".join(f"{k} {v}" for k, v in c["boxes"].items())
+            print(f"  {split:5s}: {c['images']} images ({c['empty']} without objects), boxes: {boxes}")
+    print(f"wrote {args.out}/data.yaml")
+    return 0
+
+
+def _train(args: argparse.Namespace) -> int:
+    try:
+        from models.training.train import main as train_main
+    except ImportError as exc:
+        print(f"train needs the train extra (PyTorch): pip install -e '.[train]' ({exc})", file=sys.stderr)
+        return 2
+    return train_main(args)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -120,6 +175,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _sim(args)
         if args.command == "recording":
             return _recording(args)
+        if args.command == "dataset":
+            return _dataset(args)
+        if args.command == "train":
+            return _train(args)
+        if args.command == "detector":
+            from app.detector_eval import run as run_eval
+
+            return run_eval(args)
     except ScenarioError as exc:
         for line in exc.problems:
             print(f"{exc.source}: {line}", file=sys.stderr)

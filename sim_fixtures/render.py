@@ -176,17 +176,18 @@ class GridRenderer:
         nly = np.where(xface, 0.0, -np.sign(dy))
         hx, hy = lx + tn * dx, ly + tn * dy
         tex_s = np.where(xface, hy + p.b * (1 + 2 * (nlx > 0)), hx + p.a * (2 + 2 * (nly > 0)) + 4 * p.b)
-        return hit, tn, tex_s, self._shade(c * nlx - s * nly, s * nlx + c * nly)
+        return hit, tn, tf, tex_s, self._shade(c * nlx - s * nly, s * nlx + c * nly)
 
     def _hit_circle(self, p: Prim, px, py, ca, sa):
         ox, oy = px - p.x, py - p.y
         b = ox * ca + oy * sa
         disc = b * b - (ox * ox + oy * oy - p.a * p.a)
         hit = disc >= 0
-        t = -b - np.sqrt(np.maximum(disc, 0.0))
+        root = np.sqrt(np.maximum(disc, 0.0))
+        t = -b - root
         hit &= t > 1e-6
         nx, ny = (ox + t * ca) / p.a, (oy + t * sa) / p.a
-        return hit, t, np.arctan2(ny, nx) * p.a, self._shade(nx, ny)
+        return hit, t, -b + root, np.arctan2(ny, nx) * p.a, self._shade(nx, ny)
 
     # -- the frame --------------------------------------------------------------------------------------------
     def render(self, prims: list[Prim], cam_x: float, cam_y: float, yaw: float) -> Buffers:
@@ -201,11 +202,40 @@ class GridRenderer:
             if p.kind == "sphere":
                 self._sphere(buf, p, cam_x, cam_y, ca, sa)
                 continue
-            hit, t, tex_s, shade = (self._hit_box if p.kind == "box" else self._hit_circle)(p, cam_x, cam_y, ca, sa)
+            hit, t, t_far, tex_s, shade = (self._hit_box if p.kind == "box" else self._hit_circle)(
+                p, cam_x, cam_y, ca, sa)
             cols = np.flatnonzero(hit)
+            cap_z = p.z1 if p.z1 < self.cam_z else (p.z0 if p.z0 > self.cam_z else None)
             for c0, c1 in _runs(cols):
                 self._fill(buf, p, c0, c1, t[c0:c1], p.z0, p.z1, p.obj, tex_s[c0:c1], shade[c0:c1])
+                if cap_z is not None:
+                    self._cap(buf, p, c0, c1, t[c0:c1], t_far[c0:c1], cap_z)
         return buf
+
+    def _cap(self, buf: Buffers, p: Prim, c0: int, c1: int, t_near, t_far, z: float) -> None:
+        """The top (or bottom) face of a box or cylinder: inside the footprint the ray runs from t_near to
+        t_far, so the face covers the rows whose elevation meets height z between those ranges."""
+        dz = z - self.cam_z
+        a, b = dz / t_near, dz / np.maximum(t_far, t_near + 1e-9)
+        rs, re = self.grid.row_span(c0, c1, np.minimum(a, b), np.maximum(a, b))
+        if not np.any(re > rs):
+            return
+        r0, r1 = int(rs.min()), int(re.max())
+        rows = np.arange(r0, r1)[:, None]
+        cover = (rows >= rs[None, :]) & (rows < re[None, :])
+        tan = np.broadcast_to(self.grid.tan_e, (self.grid.H, self.grid.W))[r0:r1, c0:c1]
+        with np.errstate(divide="ignore"):
+            rng = (np.float32(dz) / tan).astype(np.float32)
+        Rb = buf.R[r0:r1, c0:c1]
+        vis = cover & (rng < Rb) & (rng > 0)
+        up = dz < 0
+        shade = AMBIENT + DIFFUSE * np.sin(self.light.elevation) if up else AMBIENT
+        np.copyto(Rb, rng, where=vis)
+        np.copyto(buf.OBJ[r0:r1, c0:c1], np.int16(p.obj), where=vis)
+        np.copyto(buf.S[r0:r1, c0:c1], rng, where=vis)
+        np.copyto(buf.SH[r0:r1, c0:c1], np.float32(shade), where=vis)
+        if p.actor >= 0:
+            self._silhouette(buf, p.actor, r0, r1, c0, c1, cover)
 
     def _fill(self, buf: Buffers, p: Prim | None, c0, c1, r, z0, z1, obj, s, sh) -> None:
         zc = self.cam_z
@@ -237,7 +267,7 @@ class GridRenderer:
 
     def _sphere(self, buf: Buffers, p: Prim, px, py, ca, sa) -> None:
         zc = 0.5 * (p.z0 + p.z1)
-        hit, t_near, _, _ = self._hit_circle(p, px, py, ca, sa)
+        hit, t_near, _, _, _ = self._hit_circle(p, px, py, ca, sa)
         cols = np.flatnonzero(hit)
         if cols.size == 0:
             return

@@ -32,10 +32,9 @@ class SceneTables:
     """Per-object lookup tables the cameras shade with (indexed by object id)."""
 
     mat_of_obj: np.ndarray  # int16, object id -> atlas row
-    temp_of_obj: np.ndarray  # float32 degC
-    tamp_of_obj: np.ndarray  # float32 thermal texture amplitude, degC
+    temp_of_obj: np.ndarray  # float32 degC, each object's base temperature
     atlas: np.ndarray  # (materials * TEX * TEX,) uint32: BGRA texels packed, so one gather fetches a colour
-    atlas_grey: np.ndarray  # (materials * TEX * TEX,) float32 in [-1, 1], texture detail for thermal
+    thermal_atlas: np.ndarray  # (materials * TEX * TEX,) uint8 grey levels: temperature plus texture detail
     actor_ranges: list[tuple[str, str, int, int]]  # (actor name, kind, first id, one past last id)
 
 
@@ -48,11 +47,9 @@ class SimCamera:
         g = renderer.grid
         h, w = g.H, g.W
         channels = 3 if info.modality == "rgb" else 1
-        if channels == 3:  # int16, added with saturation by cv2.add
-            self.noise = np.rint(rng.standard_normal((NOISE_BANK, h, w, 3), dtype=np.float32) * spec.noise_std
-                                 ).astype(np.int16)
-        else:
-            self.noise = (rng.standard_normal((NOISE_BANK, h, w), dtype=np.float32) * spec.noise_std)
+        shape = (NOISE_BANK, h, w, 3) if channels == 3 else (NOISE_BANK, h, w)
+        # int16, added with saturation by cv2.add
+        self.noise = np.rint(rng.standard_normal(shape, dtype=np.float32) * spec.noise_std).astype(np.int16)
         self.depth_noise = rng.standard_normal((NOISE_BANK, h, w), dtype=np.float32) if info.has_depth else None
         self.dropout = (rng.random((NOISE_BANK, h, w)) < 0.003) if info.has_depth else None
         yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
@@ -88,16 +85,13 @@ class SimCamera:
         lit = cv2.multiply(bgra, cv2.merge([light8, light8, light8, light8]), scale=1.0 / LIGHT_STEPS)
         return cv2.add(cv2.cvtColor(lit, cv2.COLOR_BGRA2BGR), self.noise[pick], dtype=cv2.CV_8U)
 
-    def _thermal_celsius(self, buf: Buffers, tables: SceneTables) -> np.ndarray:
+    def _thermal_grey(self, buf: Buffers, tables: SceneTables) -> np.ndarray:
         idx = texel_index(buf, self.renderer.grid, tables.mat_of_obj, TEX, TEXELS_PER_M)
-        return tables.temp_of_obj[buf.OBJ] + tables.tamp_of_obj[buf.OBJ] * tables.atlas_grey[idx]
+        return np.take(tables.thermal_atlas, idx)
 
     def _shade_thermal(self, buf: Buffers, tables: SceneTables, pick: int) -> np.ndarray:
-        lo, hi = THERMAL_RANGE_C
-        grey = (self._thermal_celsius(buf, tables) - lo) * (255.0 / (hi - lo))
-        grey = cv2.GaussianBlur(grey, (5, 5), 1.1)
-        grey += self.noise[pick]
-        return np.clip(grey, 0, 255).astype(np.uint8)
+        grey = cv2.GaussianBlur(self._thermal_grey(buf, tables), (5, 5), 1.1)
+        return cv2.add(grey, self.noise[pick], dtype=cv2.CV_8U)
 
     def _depth(self, buf: Buffers, pick: int) -> np.ndarray:
         grid = self.renderer.grid
@@ -109,7 +103,8 @@ class SimCamera:
         jump = np.abs(np.diff(z, axis=1)) > 0.04 * z[:, 1:]
         edge[:, 1:][jump] = 1
         edge = cv2.dilate(edge, np.ones((1, 5), np.uint8))
-        invalid = (z < self.spec.min_range_m) | (z > self.spec.max_range_m) | (edge > 0) | self.dropout[pick]
+        invalid = ((z < self.spec.min_range_m) | (z > self.spec.max_range_m) | (noisy > self.spec.max_range_m)
+                   | (edge > 0) | self.dropout[pick])
         noisy[invalid] = np.nan
         return quantise_depth_m(noisy)
 
@@ -148,7 +143,8 @@ class OmniSimCamera(SimCamera):
         self.model, self.r_in, self.r_out = model, r_in, r_out
         super().__init__(info, spec, renderer, rng)
         h, w = info.height, info.width
-        self.noise = (rng.standard_normal((NOISE_BANK, h, w), dtype=np.float32) * spec.noise_std).astype(np.float32)
+        self.noise = np.rint(rng.standard_normal((NOISE_BANK, h, w), dtype=np.float32) * spec.noise_std
+                             ).astype(np.int16)
         g = renderer.grid
         yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
         dx, dy = xx - model.cx, yy - model.cy
@@ -168,13 +164,9 @@ class OmniSimCamera(SimCamera):
         c, s = math.cos(th), math.sin(th)
         mx, my, _ = self.info.mount_m
         buf = self.renderer.render(prims, x + c * mx - s * my, y + s * mx + c * my, th)
-        lo, hi = THERMAL_RANGE_C
-        pano = (self._thermal_celsius(buf, tables) - lo) * (255.0 / (hi - lo))
-        ring = self._to_ring(pano.astype(np.float32), cv2.INTER_LINEAR)
-        ring = cv2.GaussianBlur(ring, (5, 5), 1.0)
-        ring += self.noise[pick]
-        ring[~self.inside] = 0
-        img = np.clip(ring, 0, 255).astype(np.uint8)
+        ring = cv2.GaussianBlur(self._to_ring(self._thermal_grey(buf, tables), cv2.INTER_LINEAR), (5, 5), 1.0)
+        img = cv2.add(ring, self.noise[pick], dtype=cv2.CV_8U)
+        img[~self.inside] = 0
         obj = self._to_ring(buf.OBJ, cv2.INTER_NEAREST)
         obj[~self.inside] = -1
         boxes = []

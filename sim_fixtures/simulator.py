@@ -23,14 +23,14 @@ from sim_fixtures.kinematics import HolonomicGeometry, HolonomicRobot, Imu, Mark
 from sim_fixtures.kinematics import Odometry as OdometryIntegrator
 from sim_fixtures.render import Light, Prim
 from sim_fixtures.scenario import Actor, RobotSpec, Scenario
-from sim_fixtures.sensors import SceneTables, SimCamera, make_cameras
+from sim_fixtures.sensors import THERMAL_RANGE_C, SceneTables, SimCamera, make_cameras
 from sim_fixtures.textures import make_texture
 from sim_fixtures.world import (
     Body,
     ScriptedPath,
     build_world_materials,
-    circle_hits_obstacle,
-    circle_hits_walls,
+    obstacle_penetration,
+    wall_penetration,
 )
 
 Command = tuple[float, float, float]
@@ -72,6 +72,7 @@ class SimRobot:
         self.encoder = np.zeros(3)
         self.imu_sample = (0.0, 0.0, 0.0)
         self.collisions: tuple[str, ...] = ()
+        self.marker_fix: np.ndarray | None = None
 
     def scripted_command(self, t: float) -> Command:
         cmd: Command = (0.0, 0.0, 0.0)
@@ -120,15 +121,18 @@ class Simulator:
         atlas = np.stack([make_texture(m.texture, rng, m.rgb) for m in t.materials])
         grey = atlas.astype(np.float32).mean(axis=3)
         mean = grey.reshape(len(t.materials), -1).mean(axis=1)[:, None, None]
-        detail = np.clip((grey - mean) / (mean + 1e-3) * 4.0, -1.0, 1.0)
+        detail = np.clip((grey - mean) / (mean + 1e-3) * 4.0, -1.0, 1.0)  # texture contrast, -1..1
+        temps = np.array([m.temperature_c for m in t.materials], dtype=np.float32)[:, None, None]
+        amps = np.array([m.thermal_texture_c for m in t.materials], dtype=np.float32)[:, None, None]
+        lo, hi = THERMAL_RANGE_C
+        thermal = np.clip((temps + amps * detail - lo) * (255.0 / (hi - lo)), 0, 255)
         ranges = [(a.name, a.body.kind, *a.body.id_range) for a in self.actors]
         ranges += [(name, "robot", *r.body.id_range) for name, r in self.robots.items()]
-        mat = np.array(t.obj_material, dtype=np.int16)
         return SceneTables(
-            mat_of_obj=mat,
+            mat_of_obj=np.array(t.obj_material, dtype=np.int16),
             temp_of_obj=np.array([t.materials[m].temperature_c for m in t.obj_material], dtype=np.float32),
-            tamp_of_obj=np.array([t.materials[m].thermal_texture_c for m in t.obj_material], dtype=np.float32),
-            atlas=_pack_bgra(atlas), atlas_grey=detail.reshape(-1).astype(np.float32), actor_ranges=ranges,
+            atlas=_pack_bgra(atlas), thermal_atlas=np.rint(thermal).astype(np.uint8).reshape(-1),
+            actor_ranges=ranges,
         )
 
     def camera_infos(self) -> dict[str, dict[str, CameraInfo]]:
@@ -167,34 +171,59 @@ class Simulator:
                 cmd = r.scripted_command(t_prev)
             theta_prev, v_prev = float(r.drive.pose[2]), r.drive.velocity_body.copy()
             res = r.drive.step(np.asarray(cmd, dtype=float), dt)
-            hits = self._collisions(name, r, res.next_pose)
-            r.drive.commit(res.next_pose, blocked=bool(hits))
-            if hits:
-                hits = self._collisions(name, r, r.drive.pose) or hits
-            r.collisions = tuple(hits)
+            before = self._contacts(name, r, r.drive.pose)
+            after = self._contacts(name, r, res.next_pose)
+            # a move is refused if it makes a new contact or pushes deeper into one; backing out is allowed
+            blocked = any(depth > before.get(what, 0.0) + 1e-9 for what, depth in after.items())
+            r.drive.commit(res.next_pose, blocked=blocked)
+            r.collisions = tuple((before or after) if blocked else after)
             r.encoder = res.encoder_wheel_speeds
             r.odometry.update(res.encoder_wheel_speeds, dt)
             r.imu_sample = r.imu.measure(theta_prev, v_prev, float(r.drive.pose[2]), r.drive.velocity_body, dt)
             r.marker_fix = r.marker.measure(self.t, r.drive.pose)
         return self._observe()
 
-    def _collisions(self, name: str, robot: SimRobot, pose) -> list[str]:
+    def render_view(self, robot_poses: dict[str, tuple[float, float, float]],
+                    actor_states: dict[str, tuple[float, float, float, bool, float]] | None = None,
+                    t: float = 0.0, yaw_rates: dict[str, float] | None = None) -> dict[str, FrameBundle]:
+        """A still view with robots and actors placed by hand (datasets, calibration views).
+
+        ``actor_states`` maps an actor name to (x, y, heading, moving, distance travelled: the gait
+        phase). Time only sets the exposure; odometry and the other sensors are not advanced, so do
+        not mix this with ``step``.
+        """
+        self.t = t
+        for name, pose in robot_poses.items():
+            self.robots[name].drive.pose = np.array(pose, dtype=float)
+            self.robots[name].drive.velocity_body = np.array([0.0, 0.0, (yaw_rates or {}).get(name, 0.0)])
+        by_name = {a.name: a for a in self.actors}
+        for name, (x, y, heading, moving, travelled) in (actor_states or {}).items():
+            by_name[name].state = (x, y, heading, 0.5 if moving else 0.0, travelled)
+        for r in self.robots.values():
+            r.marker_fix = None
+        return self._observe()
+
+    def _contacts(self, name: str, robot: SimRobot, pose) -> dict[str, float]:
+        """Everything the robot's footprint overlaps at ``pose``, with the overlap depth in metres."""
         x, y = float(pose[0]), float(pose[1])
         rad = robot.spec.radius_m
-        hits = []
-        if circle_hits_walls(x, y, rad, self.scenario.world.size_m):
-            hits.append("wall")
+        found: dict[str, float] = {}
+        depth = wall_penetration(x, y, rad, self.scenario.world.size_m)
+        if depth > 0:
+            found["wall"] = depth
         for i, ob in enumerate(self.scenario.world.obstacles):
-            if circle_hits_obstacle(x, y, rad, ob):
-                hits.append(f"obstacle:{ob.name or i}")
+            depth = obstacle_penetration(x, y, rad, ob)
+            if depth > 0:
+                found[f"obstacle:{ob.name or i}"] = depth
         for a in self.actors:
-            ax, ay = a.state[0], a.state[1]
-            if math.hypot(x - ax, y - ay) < rad + a.body.radius:
-                hits.append(a.name)
+            depth = rad + a.body.radius - math.hypot(x - a.state[0], y - a.state[1])
+            if depth > 0:
+                found[a.name] = depth
         for other, o in self.robots.items():
-            if other != name and math.hypot(x - o.drive.pose[0], y - o.drive.pose[1]) < rad + o.spec.radius_m:
-                hits.append(f"robot:{other}")
-        return hits
+            depth = rad + o.spec.radius_m - math.hypot(x - o.drive.pose[0], y - o.drive.pose[1])
+            if other != name and depth > 0:
+                found[f"robot:{other}"] = depth
+        return found
 
     def _gain(self) -> float:
         t, (p1, p2) = self.t, self._gain_phase

@@ -37,11 +37,12 @@ from sim_fixtures.scenario import (
     Scenario,
     World,
 )
+from sim_fixtures.textures import FLOOR_KINDS, WALL_KINDS  # noqa: E402
 
 Check = Callable[[Any, str], list[str]]
 
-FLOOR_TEXTURES = ("", "tiles", "wood", "concrete", "carpet")
-WALL_TEXTURES = ("", "plaster", "brick", "panels")
+FLOOR_TEXTURES = ("", *FLOOR_KINDS)  # "" lets the seed choose
+WALL_TEXTURES = ("", *WALL_KINDS)
 OBSTACLE_KINDS = ("box", "cylinder")
 ACTOR_KINDS = ("robot", "human")
 _EPS = 1e-9

@@ -227,18 +227,27 @@ def obstacle_prim(ob: Obstacle, obj: int) -> Prim:
     return Prim("cyl", x, y, 0.0, height, radius, obj=obj)
 
 
-def circle_hits_obstacle(x: float, y: float, r: float, ob: Obstacle) -> bool:
-    """Does a circle (robot footprint) overlap an obstacle's footprint?"""
+def obstacle_penetration(x: float, y: float, r: float, ob: Obstacle) -> float:
+    """How deep a circle (robot footprint) reaches into an obstacle's footprint; <= 0 means clear."""
     cx, cy = ob.center_m
     if ob.kind == "cylinder":
-        return math.hypot(x - cx, y - cy) < r + ob.size_m[0]
+        return r + ob.size_m[0] - math.hypot(x - cx, y - cy)
     yaw = math.radians(ob.yaw_deg)
     c, s = math.cos(yaw), math.sin(yaw)
     lx, ly = c * (x - cx) + s * (y - cy), -s * (x - cx) + c * (y - cy)
-    qx = max(abs(lx) - ob.size_m[0] / 2, 0.0)
-    qy = max(abs(ly) - ob.size_m[1] / 2, 0.0)
-    return math.hypot(qx, qy) < r
+    qx, qy = abs(lx) - ob.size_m[0] / 2, abs(ly) - ob.size_m[1] / 2
+    outside = math.hypot(max(qx, 0.0), max(qy, 0.0))
+    inside = min(max(qx, qy), 0.0)  # negative distance to the nearest side when the centre is inside
+    return r - (outside + inside)
+
+
+def wall_penetration(x: float, y: float, r: float, size: tuple[float, float]) -> float:
+    return max(r - x, r - y, x + r - size[0], y + r - size[1])
+
+
+def circle_hits_obstacle(x: float, y: float, r: float, ob: Obstacle) -> bool:
+    return obstacle_penetration(x, y, r, ob) > 0
 
 
 def circle_hits_walls(x: float, y: float, r: float, size: tuple[float, float]) -> bool:
-    return x - r < 0 or y - r < 0 or x + r > size[0] or y + r > size[1]
+    return wall_penetration(x, y, r, size) > 0

@@ -1,0 +1,269 @@
+"""The TMF paper's classical human detector for thermal grey images.
+
+"The human target is selected ... with respect to the human body features such as size, height to
+width ratio, and temperature"; "the human body ratio is used between the values of 1.7 to 2.0."
+The steps:
+
+1. hot regions: pixels above a threshold relative to the frame (Otsu's, but never less than
+   ``min_contrast`` grey levels above the frame's median, so a frame with nothing warm is not
+   split in two), or a fixed grey level, or one derived from a temperature (``hot_c``) through the
+   camera's radiometric mapping ``thermal_range_c`` (grey 0 and 255; the simulator maps 14..44 C);
+   with ``hysteresis`` the threshold only seeds regions, which then grow down to ``median +
+   min_contrast`` so cooler clothing (legs) stays attached to a hot face and torso;
+2. morphology: opening removes speckle noise, closing joins limbs the blur split;
+3. connected components, kept when their area is within ``min_area``..``max_area`` (pixels;
+   a float below 1 is a fraction of the frame), their bounding box height / width lies in
+   ``aspect_range``, their fill (pixels / box area) in ``fill_range`` (a warm wall panel or radiator
+   is a full rectangle, a person is not) and, when ``temp_range_c`` is set, their mean temperature
+   in that window (people are warmer than the room and cooler than a radiator);
+4. score: 0.3 + 0.7 x the mean of a heat term (how far above the threshold the blob's mean is)
+   and a shape term (how close the ratio is to the middle of ``aspect_range``), so every accepted
+   blob scores at least 0.3.
+
+A blob touching the top or bottom border is cut, so it is held only to the ratio's upper bound;
+one touching the left or right border only to its lower bound.
+
+Omnidirectional ring images: when the frame is a ring (the image corners are black, as the
+simulated O-D camera and most catadioptric cameras deliver; or ``ring=True``), pixels outside
+the ring are left out of the threshold, and a person, who stands radially in the ring, is measured
+along the radius (height) and across it (width) around ``ring_center`` (the image centre unless
+given), with ``ring_aspect_range`` instead of ``aspect_range``: the ring squeezes elevation
+against azimuth by a factor that depends on the radius and the mirror, so the paper's perspective
+ratio does not carry over and the ring range is an empirical one. The returned box is still the
+axis-aligned box of the blob in the ring image. A hot sensor disc in the ring's centre (the paper's
+camera sees itself) is round and fails the ratio test.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import cv2
+import numpy as np
+
+from perception.detectors.base import Detection, DetectorError, check_frame
+
+PAPER_ASPECT_RANGE = (1.7, 2.0)  # TMF: "the human body ratio is used between the values of 1.7 to 2.0"
+
+
+def _pair(name: str, value: Any, lo: float = 0.0) -> tuple[float, float]:
+    if (not isinstance(value, Sequence) or isinstance(value, str) or len(value) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+            or not lo <= value[0] <= value[1]):
+        raise DetectorError(f"{name} must be a pair (low, high) with {lo} <= low <= high (got {value!r})")
+    return (float(value[0]), float(value[1]))
+
+
+class ThermalBlobDetector:
+    """Hot, person-shaped blobs in a thermal grey image, labelled ``person``."""
+
+    def __init__(self, threshold: str | float = "otsu", hot_c: float | None = None,
+                 thermal_range_c: Sequence[float] = (14.0, 44.0), min_contrast: float = 12.0,
+                 hysteresis: bool = True, open_px: int = 3, close_px: int = 5,
+                 min_area: float = 40, max_area: float = 0.5, merge_gap: float = 0.06,
+                 aspect_range: Sequence[float] = PAPER_ASPECT_RANGE,
+                 fill_range: Sequence[float] = (0.25, 0.92),
+                 temp_range_c: Sequence[float] | None = None,
+                 ring: bool | None = None, ring_center: Sequence[float] | None = None,
+                 ring_aspect_range: Sequence[float] = (1.2, 4.0),
+                 conf_threshold: float = 0.0, max_detections: int = 20) -> None:
+        if isinstance(threshold, str):
+            if threshold != "otsu":
+                raise DetectorError(f"threshold must be 'otsu' or a grey level 0..255 (got {threshold!r})")
+        elif isinstance(threshold, bool) or not isinstance(threshold, int | float) or not 0 <= threshold <= 255:
+            raise DetectorError(f"threshold must be 'otsu' or a grey level 0..255 (got {threshold!r})")
+        self.thermal_range_c = _pair("thermal_range_c", thermal_range_c, lo=-300.0)
+        if self.thermal_range_c[1] <= self.thermal_range_c[0]:
+            raise DetectorError(f"thermal_range_c must have low < high (got {thermal_range_c!r})")
+        if hot_c is not None:
+            if isinstance(hot_c, bool) or not isinstance(hot_c, int | float):
+                raise DetectorError(f"hot_c must be a temperature in C (got {hot_c!r})")
+            threshold = self.grey_of(float(hot_c))
+        self.threshold, self.hot_c = threshold, hot_c
+        self.min_contrast = float(min_contrast)
+        self.hysteresis = bool(hysteresis)
+        for name, v in (("open_px", open_px), ("close_px", close_px)):
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise DetectorError(f"{name} must be a kernel size in pixels >= 0 (got {v!r})")
+        self.open_px, self.close_px = open_px, close_px
+        for name, v in (("min_area", min_area), ("max_area", max_area)):
+            if isinstance(v, bool) or not isinstance(v, int | float) or v <= 0:
+                raise DetectorError(f"{name} must be > 0: pixels, or a fraction of the frame below 1 (got {v!r})")
+        self.min_area, self.max_area = float(min_area), float(max_area)
+        if isinstance(merge_gap, bool) or not isinstance(merge_gap, int | float) or merge_gap < 0:
+            raise DetectorError(f"merge_gap must be a fraction >= 0 of a blob's longer side (got {merge_gap!r})")
+        self.merge_gap = float(merge_gap)
+        self.aspect_range = _pair("aspect_range", aspect_range)
+        self.ring_aspect_range = _pair("ring_aspect_range", ring_aspect_range)
+        self.fill_range = _pair("fill_range", fill_range)
+        if self.fill_range[1] > 1.0:
+            raise DetectorError(f"fill_range must lie within [0, 1] (got {fill_range!r})")
+        self.temp_range_c = None if temp_range_c is None else _pair("temp_range_c", temp_range_c, lo=-300.0)
+        self.ring = ring
+        self.ring_center = None if ring_center is None else tuple(float(v) for v in ring_center)
+        if isinstance(conf_threshold, bool) or not isinstance(conf_threshold, int | float) \
+                or not 0 <= conf_threshold <= 1:
+            raise DetectorError(f"conf_threshold must be a number in [0, 1] (got {conf_threshold!r})")
+        self.conf_threshold = float(conf_threshold)
+        self.max_detections = int(max_detections)
+        self.names: tuple[str, ...] = ("person",)
+        self.last_timings_ms: dict[str, float] = {"preprocess": 0.0, "inference": 0.0, "postprocess": 0.0}
+        self.last_threshold: float | None = None
+
+    def grey_of(self, temp_c: float) -> float:
+        lo, hi = self.thermal_range_c
+        return float(np.clip((temp_c - lo) * 255.0 / (hi - lo), 0, 255))
+
+    def temp_of(self, grey: float) -> float:
+        lo, hi = self.thermal_range_c
+        return lo + float(grey) * (hi - lo) / 255.0
+
+    def __repr__(self) -> str:
+        return (f"ThermalBlobDetector(threshold={self.threshold!r}, aspect_range={self.aspect_range}, "
+                f"ring_aspect_range={self.ring_aspect_range}, area=({self.min_area}, {self.max_area}))")
+
+    # -- steps --------------------------------------------------------------------------------------------------
+    @staticmethod
+    def is_ring(grey: np.ndarray) -> bool:
+        """A ring image: its four corners are black (nothing is imaged outside the ring)."""
+        h, w = grey.shape
+        k = max(2, min(h, w) // 40)
+        corners = [grey[:k, :k], grey[:k, -k:], grey[-k:, :k], grey[-k:, -k:]]
+        return min(h, w) >= 32 and all(float(c.max()) <= 2 for c in corners)
+
+    def hot_mask(self, grey: np.ndarray, valid: np.ndarray | None) -> tuple[np.ndarray, float]:
+        pixels = grey[valid] if valid is not None else grey.reshape(-1)
+        if pixels.size == 0:
+            return np.zeros_like(grey), 255.0
+        median = float(np.median(pixels))
+        floor = median + self.min_contrast
+        if self.threshold == "otsu":
+            otsu, _ = cv2.threshold(pixels.reshape(1, -1), 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+            thr = max(float(otsu), floor)
+        else:
+            thr = float(self.threshold)
+        mask = (grey > thr).astype(np.uint8)
+        if self.hysteresis and floor < thr:  # grow the hot seeds into adjacent warm pixels
+            low = (grey > floor).astype(np.uint8)
+            n, lab = cv2.connectedComponents(low, connectivity=8)
+            seeded = np.zeros(n, bool)
+            seeded[np.unique(lab[mask > 0])] = True
+            seeded[0] = False
+            mask = seeded[lab].astype(np.uint8)
+        if valid is not None:
+            mask[~valid] = 0
+        if self.open_px > 1:
+            mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((self.open_px, self.open_px), np.uint8))
+        if self.close_px > 1:
+            mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((self.close_px, self.close_px), np.uint8))
+        return mask, thr
+
+    def detect(self, image: np.ndarray) -> list[Detection]:
+        """People in a thermal frame (grey HxW; a BGR frame is converted to grey), best score first."""
+        t0 = time.perf_counter()
+        image = check_frame(image, "thermal_blob")
+        grey = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image
+        h, w = grey.shape
+        ring = self.is_ring(grey) if self.ring is None else self.ring
+        center = self.ring_center or ((w - 1) / 2.0, (h - 1) / 2.0)
+        valid = None
+        if ring:
+            valid = grey > 2  # the black outside and the inner hole carry no heat reading
+            if self.ring is True and not valid.any():
+                valid = None
+        mask, thr = self.hot_mask(grey, valid)
+        self.last_threshold = thr
+        t1 = time.perf_counter()
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        t2 = time.perf_counter()
+        frame_area = float(h * w)
+        min_area = self.min_area * frame_area if self.min_area < 1 else self.min_area
+        max_area = self.max_area * frame_area if self.max_area < 1 else self.max_area
+        dets = []
+        for labels_of, (x, y, bw, bh), area in self._groups(stats, n, min_area):
+            if not min_area <= area <= max_area:
+                continue
+            fill = area / float(bw * bh)
+            if not self.fill_range[0] <= fill <= self.fill_range[1]:
+                continue
+            crop = labels[y:y + bh, x:x + bw]
+            blob = crop == labels_of[0] if len(labels_of) == 1 else np.isin(crop, labels_of)
+            mean = float(grey[y:y + bh, x:x + bw][blob].mean())
+            if self.temp_range_c is not None:
+                t_mean = self.temp_of(mean)
+                if not self.temp_range_c[0] <= t_mean <= self.temp_range_c[1]:
+                    continue
+            if ring:
+                ratio = self._radial_ratio(blob, x, y, center)
+                lo, hi = self.ring_aspect_range
+                cut_h = cut_w = False
+            else:
+                ratio = bh / float(bw)
+                lo, hi = self.aspect_range
+                cut_h = y <= 0 or y + bh >= h
+                cut_w = x <= 0 or x + bw >= w
+            if cut_h and cut_w:
+                ok = True
+            elif cut_h:
+                ok = ratio <= hi
+            elif cut_w:
+                ok = ratio >= lo
+            else:
+                ok = lo <= ratio <= hi
+            if not ok:
+                continue
+            heat = float(np.clip((mean - thr) / 40.0 + 0.5, 0.0, 1.0))
+            mid, half = (lo + hi) / 2, max((hi - lo) / 2, 1e-6)
+            shape = float(np.clip(1.0 - 0.5 * abs(ratio - mid) / half, 0.0, 1.0))
+            score = 0.3 + 0.7 * (0.5 * heat + 0.5 * shape)
+            if score < self.conf_threshold:
+                continue
+            dets.append(Detection((float(x), float(y), float(bw), float(bh)), score, 0, "person"))
+        dets.sort(key=lambda d: -d.score)
+        dets = dets[: self.max_detections]
+        t3 = time.perf_counter()
+        self.last_timings_ms = {"preprocess": (t1 - t0) * 1e3, "inference": (t2 - t1) * 1e3,
+                                "postprocess": (t3 - t2) * 1e3}
+        return dets
+
+    def _groups(self, stats: np.ndarray, n: int, min_area: float
+                ) -> list[tuple[list[int], tuple[int, int, int, int], int]]:
+        """Components, with small ones next to a larger one merged into it (a head over a body, a hand).
+
+        Largest first; a component under half a group's area whose box comes within ``merge_gap``
+        x the group's longer side of the group's box joins it.
+        """
+        order = [i for i in range(1, n) if stats[i, 4] >= 0.1 * min_area]
+        order.sort(key=lambda i: -int(stats[i, 4]))
+        groups: list[list] = []  # [labels, x1, y1, x2, y2, area]
+        for i in order:
+            x, y, bw, bh, area = (int(v) for v in stats[i])
+            for g in groups:
+                gap = self.merge_gap * max(g[3] - g[1], g[4] - g[2])
+                if (self.merge_gap > 0 and area < 0.5 * g[5] and x <= g[3] + gap and x + bw >= g[1] - gap
+                        and y <= g[4] + gap and y + bh >= g[2] - gap):
+                    g[0].append(i)
+                    g[1], g[2] = min(g[1], x), min(g[2], y)
+                    g[3], g[4] = max(g[3], x + bw), max(g[4], y + bh)
+                    g[5] += area
+                    break
+            else:
+                groups.append([[i], x, y, x + bw, y + bh, area])
+        return [(g[0], (g[1], g[2], g[3] - g[1], g[4] - g[2]), g[5]) for g in groups]
+
+    @staticmethod
+    def _radial_ratio(blob: np.ndarray, x0: int, y0: int, center: tuple[float, float]) -> float:
+        """Extent along the ring's radius over the arc length across it, for a blob in a ring image."""
+        ys, xs = np.nonzero(blob)
+        dx = xs + x0 - center[0]
+        dy = ys + y0 - center[1]
+        rho = np.hypot(dx, dy)
+        phi = np.arctan2(dy, dx)
+        mean_phi = math.atan2(float(np.sin(phi).mean()), float(np.cos(phi).mean()))
+        dphi = np.angle(np.exp(1j * (phi - mean_phi)))
+        radial = float(rho.max() - rho.min()) + 1.0
+        across = float((dphi.max() - dphi.min()) * np.median(rho)) + 1.0
+        return radial / across
