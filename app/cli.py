@@ -24,6 +24,20 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--report", type=Path, metavar="FILE", help="write the run summary as JSON")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    run = sub.add_parser("run", help="run the mission on a scenario (simulated) or a recorded fixture stream")
+    run.add_argument("scenario", help="scenario file or shipped name, or a recording directory")
+    run.add_argument("--config", type=Path, metavar="FILE", help="mission config TOML (over the scenario's [mission])")
+    run.add_argument("--headless", action="store_true", help="no viewer (the default: nothing is shown)")
+    run.add_argument("--max-ticks", type=int, metavar="N")
+    run.add_argument("--trace", type=Path, metavar="FILE.jsonl", help="one JSON line per robot per tick")
+    run.add_argument("--report", type=Path, metavar="FILE.json")
+    run.add_argument("--realtime", action="store_true", help="tick at the configured rate instead of flat out")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    tree = sub.add_parser("tree", help="print the mission tree as configured")
+    tree.add_argument("--format", choices=("unicode", "ascii", "dot"), default="unicode")
+    tree.add_argument("--config", type=Path, metavar="FILE")
+
     sc = sub.add_parser("scenario", help="list and validate scenario files")
     sc_sub = sc.add_subparsers(dest="action", required=True, metavar="ACTION")
     val = sc_sub.add_parser("validate", help="check scenario files; one line per problem, exit status 2 if any")
@@ -52,12 +66,9 @@ def _parser() -> argparse.ArgumentParser:
     det = sub.add_parser("detector", help="evaluate detectors")
     det_sub = det.add_subparsers(dest="action", required=True, metavar="ACTION")
     ev = det_sub.add_parser("eval", help="mAP, precision, recall and latency on one split of a dataset")
-    try:  # TEMP-GUARD until app/detector_eval.py lands
-        from app.detector_eval import add_arguments as add_eval_arguments
+    from app.detector_eval import add_arguments as add_eval_arguments
 
-        add_eval_arguments(ev)
-    except ImportError:
-        pass
+    add_eval_arguments(ev)
 
     rec = sub.add_parser("recording", help="inspect and verify recorded fixture streams")
     rec_sub = rec.add_subparsers(dest="action", required=True, metavar="ACTION")
@@ -140,6 +151,76 @@ def _recording(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from app.config import ConfigError, load_mission_config
+    from app.mission import run_mission
+    from perception.detectors.base import DetectorError
+    from sim_fixtures.recording import RecordingError, open_stream
+
+    source = None
+    target = Path(args.scenario)
+    try:
+        if target.is_dir():
+            stream = open_stream(target)
+            from sim_fixtures.scenario import scenario_from_dict
+
+            scenario = scenario_from_dict(stream.scenario_raw, str(target))
+            source = _replay_with_cameras(stream)
+        else:
+            scenario = load_scenario(args.scenario)
+        config = load_mission_config(args.config, scenario.mission)
+        out = run_mission(scenario, config, max_ticks=args.max_ticks, trace=args.trace, report=args.report,
+                          progress=not args.quiet, realtime=args.realtime, source=source)
+    except (ConfigError, DetectorError, RecordingError) as exc:
+        for line in getattr(exc, "problems", [str(exc)]):
+            print(f"{getattr(exc, 'source', 'error')}: {line}" if hasattr(exc, "problems") else line,
+                  file=sys.stderr)
+        return 2
+    rmse = out["rmse_m"]
+    print(f"{out['scenario']}: {out['ticks']} ticks, RMSE {'n/a' if rmse is None else f'{rmse:.3f} m'} "
+          f"(paper: about 0.1 m), estimate on {100 * out['estimate_coverage']:.1f}% of ticks, "
+          f"{out['reacquisitions']} reacquisitions {out['reacquisition_delays_s']}, {out['collisions']} collisions, "
+          f"loop {out['loop_hz']:.0f} Hz")
+    for path in (args.trace, args.report):
+        if path:
+            print(f"  wrote {path}")
+    return 0
+
+
+def _replay_with_cameras(stream):
+    for bundles in stream:
+        for name, b in bundles.items():
+            b.extras["cameras"] = stream.cameras[name]
+        yield bundles
+
+
+def _tree(args: argparse.Namespace) -> int:
+    import py_trees
+
+    from app.config import load_mission_config
+    from app.mission import build_context, make_robot_run
+    from perception.cameras import PinholeCamera
+
+    config = load_mission_config(args.config)
+    camera = PinholeCamera.from_hfov(640, 480, 90.0).info(config.camera, (0.05, 0.03, 0.4), 0.0, "rgb", True)
+
+    class _NoDetector:  # printing the tree needs no model
+        names = ("person", "robot")
+
+        def detect(self, image):
+            return []
+
+    run = make_robot_run(build_context("robot", camera, config, "person", (0.0, 0.0, 0.0), _NoDetector()))
+    root = run.tree.root
+    if args.format == "dot":
+        print(py_trees.display.dot_tree(root).to_string())
+    elif args.format == "ascii":
+        print(py_trees.display.ascii_tree(root))
+    else:
+        print(py_trees.display.unicode_tree(root))
+    return 0
+
+
 def _dataset(args: argparse.Namespace) -> int:
     from sim_fixtures.dataset import DatasetSpec, generate, parse_split
 
@@ -175,6 +256,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _sim(args)
         if args.command == "recording":
             return _recording(args)
+        if args.command == "run":
+            return _run(args)
+        if args.command == "tree":
+            return _tree(args)
         if args.command == "dataset":
             return _dataset(args)
         if args.command == "train":

@@ -151,6 +151,7 @@ class Scenario:
     robots: tuple[RobotSpec, ...]
     bystanders: tuple[Actor, ...] = ()
     description: str = ""
+    mission: dict[str, Any] = field(default_factory=dict)  # mission settings, validated by app.config
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -211,7 +212,8 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "scenario") -> Scenari
         name=raw["name"], seed=int(raw["seed"]), duration_s=float(raw["duration_s"]),
         dt_s=float(raw["dt_s"]), world=world, target=_actor(raw["target"]), robots=tuple(robots),
         bystanders=tuple(_actor(b) for b in raw.get("bystanders", [])),
-        description=raw.get("description", ""), raw=copy.deepcopy(raw),
+        description=raw.get("description", ""), mission=copy.deepcopy(raw.get("mission", {})),
+        raw=copy.deepcopy(raw),
     )
 
 

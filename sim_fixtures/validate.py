@@ -503,7 +503,10 @@ def _geometry(raw: dict[str, Any], out: list[str]) -> None:
     obs = world.get("obstacles", [])
     if _is_list(obs):
         for i, o in enumerate(obs):
-            if not isinstance(o, dict) or _check_obstacle(o, "") or not {"kind", "center_m", "size_m"} <= set(o):
+            if not isinstance(o, dict) or not {"kind", "center_m", "size_m"} <= set(o):
+                continue
+            geometry_only = {k: o[k] for k in ("kind", "center_m", "size_m", "yaw_deg") if k in o}
+            if _check_obstacle(geometry_only, ""):  # other faults (a misspelt colour) still allow the checks
                 continue
             p = f"world.obstacles[{i}]"
             cx, cy = map(float, o["center_m"])

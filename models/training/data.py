@@ -145,8 +145,9 @@ class AugConfig:
     hsv_v: float = 0.35
     contrast: float = 0.25
     fliplr: float = 0.5
-    scale: tuple[float, float] = (0.6, 1.5)
-    translate: float = 0.15  # fraction of the canvas size
+    flipud_ring: float = 0.5  # up-down flips, only for 360-degree ring images (black corners): people lie radially
+    scale: tuple[float, float] = (0.7, 1.4)
+    translate: float = 0.1  # fraction of the canvas size
     noise: float = 4.0  # max std of additive Gaussian noise in grey levels
     min_area_frac: float = 0.35  # a box cropped to less of its area than this is dropped
     min_side_px: float = 3.0
@@ -161,6 +162,13 @@ def _hsv_jitter(img: np.ndarray, rng: np.random.Generator, cfg: AugConfig) -> np
     lut_val = np.clip(x * r[2], 0, 255).astype(np.uint8)
     hsv = cv2.merge((cv2.LUT(hue, lut_hue), cv2.LUT(sat, lut_sat), cv2.LUT(val, lut_val)))
     return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
+
+
+def is_ring(img: np.ndarray, content: np.ndarray) -> bool:
+    """A 360-degree ring image (omnidirectional camera): the four corners of the content are black."""
+    x1, y1, x2, y2 = (int(round(v)) for v in content)
+    corners = img[[y1 + 1, y1 + 1, y2 - 2, y2 - 2], [x1 + 1, x2 - 2, x1 + 1, x2 - 2]]
+    return bool(corners.max() <= 3)
 
 
 def augment(img: np.ndarray, cls: np.ndarray, boxes: np.ndarray, content: np.ndarray,
@@ -190,11 +198,13 @@ def augment(img: np.ndarray, cls: np.ndarray, boxes: np.ndarray, content: np.nda
     out = canvas
     # geometric: flip, scale about the centre, translate
     flip = rng.random() < cfg.fliplr
+    flipud = rng.random() < cfg.flipud_ring and is_ring(img, content)
     s = float(np.exp(rng.uniform(np.log(cfg.scale[0]), np.log(cfg.scale[1]))))
     tx = rng.uniform(-cfg.translate, cfg.translate) * w
     ty = rng.uniform(-cfg.translate, cfg.translate) * h
     sx = -s if flip else s
-    m = np.array([[sx, 0, w / 2 - sx * w / 2 + tx], [0, s, h / 2 - s * h / 2 + ty]], np.float32)
+    sy = -s if flipud else s
+    m = np.array([[sx, 0, w / 2 - sx * w / 2 + tx], [0, sy, h / 2 - sy * h / 2 + ty]], np.float32)
     out = cv2.warpAffine(out, m, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
                          borderValue=(PAD_VALUE,) * 3)
 

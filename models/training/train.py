@@ -65,14 +65,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--time-budget-min", type=float, default=40.0,
                         help="stop training after this many minutes and keep the best checkpoint")
-    parser.add_argument("--threads", type=int, default=0, help="torch threads (0: all cores)")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="torch threads (0: all cores; on a shared CPU 1 is often faster than 2)")
     parser.add_argument("--workdir", default=None, help="checkpoints and logs (default runs/train/<out stem>)")
     parser.add_argument("--resume", action="store_true", help="continue from workdir/last.pt")
     parser.add_argument("--model", default=DEFAULT_MODEL, choices=sorted(MODEL_SIZES), help="network size")
     parser.add_argument("--lr", type=float, default=0.002, help="AdamW peak learning rate")
     parser.add_argument("--weight-decay", type=float, default=5e-4)
     parser.add_argument("--warmup-iters", type=int, default=150)
-    parser.add_argument("--bf16", action=argparse.BooleanOptionalAction, default=False,
+    parser.add_argument("--bf16", action=argparse.BooleanOptionalAction, default=True,
                         help="bfloat16 autocast on CPU (faster on AMX/AVX512-BF16 cores)")
     parser.add_argument("--val-every", type=int, default=1, help="validate every N epochs (and at the end)")
     parser.add_argument("--no-progress", action="store_true", help="no tqdm bar")
@@ -121,7 +122,7 @@ def validate(model: Detector, split: Split, names: list[str], batch: int = 32, c
     for imgs, _ in iterate_batches(split, batch, 0, 0, None, drop_last=False):
         out = model.head.decode(model(torch.from_numpy(imgs))).float().numpy()
         for o in out:
-            b, s, c = postprocess(o, conf=0.001, iou=0.6, max_det=300)
+            b, s, c = postprocess(o, conf=0.001, iou=0.6, max_det=100)
             dets.append(ImageDetections(b, s, c))
     for c, b in zip(split.classes, split.boxes, strict=True):
         truths.append(ImageTruth(b.reshape(-1, 4), c))

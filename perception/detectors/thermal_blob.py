@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import cv2
@@ -47,6 +48,23 @@ import numpy as np
 from perception.detectors.base import Detection, DetectorError, check_frame
 
 PAPER_ASPECT_RANGE = (1.7, 2.0)  # TMF: "the human body ratio is used between the values of 1.7 to 2.0"
+
+
+@dataclass(frozen=True)
+class Blob:
+    """A hot connected region and the features the filters judge it by."""
+
+    box: tuple[int, int, int, int]  # x, y, w, h pixels
+    area: int  # pixels in the blob
+    fill: float  # area / box area
+    mean_grey: float
+    temp_c: float  # mean_grey through thermal_range_c
+    ratio: float  # height / width; in a ring image, along the radius / across it
+    ring: bool
+    cut_h: bool  # touches the top or bottom border
+    cut_w: bool  # touches the left or right border
+    threshold: float  # the frame's hot threshold (grey)
+    frame_fraction: float  # area / frame area
 
 
 def _pair(name: str, value: Any, lo: float = 0.0) -> tuple[float, float]:
@@ -65,7 +83,7 @@ class ThermalBlobDetector:
                  hysteresis: bool = True, open_px: int = 3, close_px: int = 5,
                  min_area: float = 40, max_area: float = 0.5, merge_gap: float = 0.06,
                  aspect_range: Sequence[float] = PAPER_ASPECT_RANGE,
-                 fill_range: Sequence[float] = (0.25, 0.92),
+                 fill_range: Sequence[float] = (0.2, 1.0),
                  temp_range_c: Sequence[float] | None = None,
                  ring: bool | None = None, ring_center: Sequence[float] | None = None,
                  ring_aspect_range: Sequence[float] = (1.2, 4.0),
@@ -161,9 +179,8 @@ class ThermalBlobDetector:
             mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((self.close_px, self.close_px), np.uint8))
         return mask, thr
 
-    def detect(self, image: np.ndarray) -> list[Detection]:
-        """People in a thermal frame (grey HxW; a BGR frame is converted to grey), best score first."""
-        t0 = time.perf_counter()
+    def candidates(self, image: np.ndarray) -> list[Blob]:
+        """Every hot blob in the frame with what the filters look at (for tuning and for asking why)."""
         image = check_frame(image, "thermal_blob")
         grey = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image
         h, w = grey.shape
@@ -172,79 +189,92 @@ class ThermalBlobDetector:
         valid = None
         if ring:
             valid = grey > 2  # the black outside and the inner hole carry no heat reading
-            if self.ring is True and not valid.any():
+            if not valid.any():
                 valid = None
         mask, thr = self.hot_mask(grey, valid)
         self.last_threshold = thr
-        t1 = time.perf_counter()
         n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-        t2 = time.perf_counter()
-        frame_area = float(h * w)
-        min_area = self.min_area * frame_area if self.min_area < 1 else self.min_area
-        max_area = self.max_area * frame_area if self.max_area < 1 else self.max_area
-        dets = []
-        for labels_of, (x, y, bw, bh), area in self._groups(stats, n, min_area):
-            if not min_area <= area <= max_area:
-                continue
-            fill = area / float(bw * bh)
-            if not self.fill_range[0] <= fill <= self.fill_range[1]:
+        min_area = self.min_area * h * w if self.min_area < 1 else self.min_area
+        out = []
+        for labels_of, (x, y, bw, bh), area in self._groups(stats, n, min_area, ring):
+            if area < min_area:
                 continue
             crop = labels[y:y + bh, x:x + bw]
             blob = crop == labels_of[0] if len(labels_of) == 1 else np.isin(crop, labels_of)
             mean = float(grey[y:y + bh, x:x + bw][blob].mean())
-            if self.temp_range_c is not None:
-                t_mean = self.temp_of(mean)
-                if not self.temp_range_c[0] <= t_mean <= self.temp_range_c[1]:
-                    continue
             if ring:
-                ratio = self._radial_ratio(blob, x, y, center)
-                lo, hi = self.ring_aspect_range
-                cut_h = cut_w = False
+                ratio, cut_h, cut_w = self._radial_ratio(blob, x, y, center), False, False
             else:
-                ratio = bh / float(bw)
-                lo, hi = self.aspect_range
-                cut_h = y <= 0 or y + bh >= h
-                cut_w = x <= 0 or x + bw >= w
-            if cut_h and cut_w:
-                ok = True
-            elif cut_h:
-                ok = ratio <= hi
-            elif cut_w:
-                ok = ratio >= lo
-            else:
-                ok = lo <= ratio <= hi
-            if not ok:
-                continue
-            heat = float(np.clip((mean - thr) / 40.0 + 0.5, 0.0, 1.0))
-            mid, half = (lo + hi) / 2, max((hi - lo) / 2, 1e-6)
-            shape = float(np.clip(1.0 - 0.5 * abs(ratio - mid) / half, 0.0, 1.0))
-            score = 0.3 + 0.7 * (0.5 * heat + 0.5 * shape)
-            if score < self.conf_threshold:
-                continue
-            dets.append(Detection((float(x), float(y), float(bw), float(bh)), score, 0, "person"))
+                ratio, cut_h, cut_w = bh / float(bw), y <= 0 or y + bh >= h, x <= 0 or x + bw >= w
+            out.append(Blob((x, y, bw, bh), area, area / float(bw * bh), mean, self.temp_of(mean), ratio, ring,
+                            cut_h, cut_w, thr, area / float(h * w)))
+        return out
+
+    def judge(self, blob: Blob) -> tuple[float | None, str]:
+        """(score, "") for a blob taken as a person; (None, the reason) for one refused."""
+        max_area = self.max_area * blob.area / blob.frame_fraction if self.max_area < 1 else self.max_area
+        if blob.area > max_area:
+            return None, f"area {blob.area} px > max_area"
+        if not self.fill_range[0] <= blob.fill <= self.fill_range[1]:
+            return None, f"fill {blob.fill:.2f} outside fill_range {self.fill_range}"
+        if self.temp_range_c is not None and not self.temp_range_c[0] <= blob.temp_c <= self.temp_range_c[1]:
+            return None, f"mean {blob.temp_c:.1f} C outside temp_range_c {self.temp_range_c}"
+        lo, hi = self.ring_aspect_range if blob.ring else self.aspect_range
+        ratio = blob.ratio
+        if blob.cut_h and blob.cut_w:
+            ok = True
+        elif blob.cut_h:  # cut at the top or bottom: it was taller than it looks
+            ok = ratio <= hi
+        elif blob.cut_w:
+            ok = ratio >= lo
+        else:
+            ok = lo <= ratio <= hi
+        if not ok:
+            which = "ring_aspect_range" if blob.ring else "aspect_range"
+            return None, f"height/width {ratio:.2f} outside {which} ({lo}, {hi})"
+        heat = float(np.clip((blob.mean_grey - blob.threshold) / 40.0 + 0.5, 0.0, 1.0))
+        mid, half = (lo + hi) / 2, max((hi - lo) / 2, 1e-6)
+        shape = float(np.clip(1.0 - 0.5 * abs(min(max(ratio, lo), hi) - mid) / half, 0.0, 1.0))
+        score = 0.3 + 0.7 * (0.5 * heat + 0.5 * shape)
+        if score < self.conf_threshold:
+            return None, f"score {score:.2f} < conf_threshold"
+        return score, ""
+
+    def detect(self, image: np.ndarray) -> list[Detection]:
+        """People in a thermal frame (grey HxW; a BGR frame is converted to grey), best score first."""
+        t0 = time.perf_counter()
+        blobs = self.candidates(image)
+        t1 = time.perf_counter()
+        dets = []
+        for b in blobs:
+            score, _ = self.judge(b)
+            if score is not None:
+                dets.append(Detection(tuple(float(v) for v in b.box), score, 0, "person"))
         dets.sort(key=lambda d: -d.score)
         dets = dets[: self.max_detections]
-        t3 = time.perf_counter()
-        self.last_timings_ms = {"preprocess": (t1 - t0) * 1e3, "inference": (t2 - t1) * 1e3,
-                                "postprocess": (t3 - t2) * 1e3}
+        t2 = time.perf_counter()
+        self.last_timings_ms = {"preprocess": 0.0, "inference": (t1 - t0) * 1e3, "postprocess": (t2 - t1) * 1e3}
         return dets
 
-    def _groups(self, stats: np.ndarray, n: int, min_area: float
+    def _groups(self, stats: np.ndarray, n: int, min_area: float, ring: bool
                 ) -> list[tuple[list[int], tuple[int, int, int, int], int]]:
-        """Components, with small ones next to a larger one merged into it (a head over a body, a hand).
+        """Components, with a small one just above a larger one merged into it (a head over a body).
 
-        Largest first; a component under half a group's area whose box comes within ``merge_gap``
-        x the group's longer side of the group's box joins it.
+        Largest first; a component under half a group's area, centred over the group's width, whose
+        bottom lies at most ``merge_gap`` x the group's height above the group's top joins it. Not
+        done in ring images, where "above" is along the radius.
         """
         order = [i for i in range(1, n) if stats[i, 4] >= 0.1 * min_area]
         order.sort(key=lambda i: -int(stats[i, 4]))
         groups: list[list] = []  # [labels, x1, y1, x2, y2, area]
         for i in order:
             x, y, bw, bh, area = (int(v) for v in stats[i])
+            cx = x + bw / 2
             for g in groups:
-                gap = self.merge_gap * max(g[3] - g[1], g[4] - g[2])
-                if (self.merge_gap > 0 and area < 0.5 * g[5] and x <= g[3] + gap and x + bw >= g[1] - gap
-                        and y <= g[4] + gap and y + bh >= g[2] - gap):
+                if ring or self.merge_gap <= 0 or area >= 0.5 * g[5]:
+                    continue
+                gap = g[2] - (y + bh)
+                if g[1] <= cx <= g[3] and -0.5 * bh <= gap <= self.merge_gap * (g[4] - g[2]):
                     g[0].append(i)
                     g[1], g[2] = min(g[1], x), min(g[2], y)
                     g[3], g[4] = max(g[3], x + bw), max(g[4], y + bh)

@@ -183,10 +183,11 @@ def nms(boxes_xyxy: np.ndarray, scores: np.ndarray, classes: np.ndarray, iou_thr
         return np.zeros(0, np.int64)
     xywh = boxes_xyxy.copy()
     xywh[:, 2:] -= xywh[:, :2]
+    # no top_k: OpenCV applies it to the candidates before suppression, not to what survives
     idx = cv2.dnn.NMSBoxesBatched(xywh, scores.astype(np.float32), classes.astype(np.int32), 0.0,
-                                  float(iou_threshold), 1.0, int(max_detections))
+                                  float(iou_threshold))
     idx = np.asarray(idx, dtype=np.int64).reshape(-1)
-    return idx[np.argsort(-scores[idx], kind="stable")]
+    return idx[np.argsort(-scores[idx], kind="stable")][:max_detections]
 
 
 def _check_fraction(name: str, value: Any) -> float:

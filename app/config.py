@@ -1,0 +1,180 @@
+"""Mission configuration: typed defaults, overridable from a TOML file or a scenario's ``[mission]`` table.
+
+A bad config is refused before anything starts, with one line per problem naming the key
+(unknown keys with a suggestion, wrong types, out-of-range values).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+
+class ConfigError(ValueError):
+    def __init__(self, problems: list[str], source: str = "config") -> None:
+        self.problems, self.source = problems, source
+        super().__init__(f"{source}: " + "; ".join(problems))
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    plugin: str = "yolo_onnx"  # see perception.detectors.registry
+    model: str = "models/rgb_detector.onnx"
+    conf_threshold: float = 0.35
+    iou_threshold: float = 0.45
+    threads: int = 1
+    providers: tuple[str, ...] = ("TensorrtExecutionProvider", "CUDAExecutionProvider", "CPUExecutionProvider")
+    target_class: str = ""  # "" = the scenario's target kind ("person" or "robot")
+
+
+@dataclass(frozen=True)
+class TrackingConfig:
+    tracker: str = "kcf"  # kcf | csrt | mil
+    hamming_max: int = 20
+    iou_min: float = 0.3
+    fail_limit: int = 2  # consecutive failed checks before the track is declared wrong
+    verify_period: int = 1  # verify every N frames
+    confirm_every: int = 10  # run the detector every N frames while tracking
+    lost_after: int = 8  # detection failures in a row before the target is reported lost
+    appearance_min: float = 0.55  # a detection must look this much like the target to replace the track
+    gate_m: float = 1.2  # ... and lie this close to where the target filter predicts it
+    resize_ratio: float = 0.2  # re-initialise KCF when the detection's size differs by more than this
+
+
+@dataclass(frozen=True)
+class FollowConfig:
+    standoff_m: float = 1.5  # hold this distance to the target
+    min_distance_m: float = 0.8  # never closer: back away below this
+    max_speed_mps: float = 0.45
+    max_yaw_rate_rps: float = 1.2
+    k_linear: float = 0.6
+    k_yaw: float = 1.8
+    rotate_only: bool = False  # keep the target centred without driving (Luo experiment 1)
+
+
+@dataclass(frozen=True)
+class AvoidConfig:
+    danger_m: float = 0.45  # obstacle nearer than this (from the robot's edge) in the travel direction
+    slow_m: float = 0.9  # start slowing and steering around
+    stop_s: float = 0.6
+    back_off_s: float = 1.2
+    back_off_speed_mps: float = 0.15
+
+
+@dataclass(frozen=True)
+class RecoveryConfig:
+    go_to_last_known_s: float = 8.0
+    arrive_m: float = 0.7  # stop this short of the last known position
+    search_angle_deg: float = 60.0
+    search_yaw_rate_rps: float = 0.7
+    search_s: float = 14.0  # the whole search (left, right, wide sweep)
+    coast_s: float = 0.6  # report a predicted estimate this long after the last measurement
+
+
+@dataclass(frozen=True)
+class WatchdogConfig:
+    frame_timeout_s: float = 0.5
+    localisation_timeout_s: float = 1.0
+
+
+@dataclass(frozen=True)
+class MissionConfig:
+    camera: str = "left"
+    rate_hz: float = 15.0  # live tick rate; simulation runs as fast as it can
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
+    follow: FollowConfig = field(default_factory=FollowConfig)
+    avoid: AvoidConfig = field(default_factory=AvoidConfig)
+    recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
+    watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
+
+
+def _type_ok(value: Any, annotation: Any) -> bool:
+    text = str(annotation)
+    if text in ("float", "<class 'float'>"):
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    if text in ("int", "<class 'int'>"):
+        return isinstance(value, int) and not isinstance(value, bool)
+    if text in ("bool", "<class 'bool'>"):
+        return isinstance(value, bool)
+    if text in ("str", "<class 'str'>"):
+        return isinstance(value, str)
+    if text.startswith("tuple"):
+        return isinstance(value, list | tuple) and all(isinstance(v, str) for v in value)
+    return True
+
+
+def _build(cls: type, raw: dict[str, Any], path: str, out: list[str]) -> Any:
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    values: dict[str, Any] = {}
+    for key, value in raw.items():
+        where = f"{path}{key}"
+        if key not in fields:
+            close = difflib.get_close_matches(key, list(fields), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else f" (known: {', '.join(fields)})"
+            out.append(f"{where}: unknown key{hint}")
+            continue
+        f = fields[key]
+        if f.default_factory is not dataclasses.MISSING and dataclasses.is_dataclass(f.default_factory):
+            if not isinstance(value, dict):
+                out.append(f"{where}: expected a table, got {type(value).__name__}")
+                continue
+            values[key] = _build(f.default_factory, value, f"{where}.", out)
+            continue
+        if not _type_ok(value, f.type):
+            out.append(f"{where}: expected {f.type}, got {type(value).__name__} ({value!r})")
+            continue
+        if isinstance(value, int | float) and not isinstance(value, bool) and value < 0:
+            out.append(f"{where}: must not be negative (got {value})")
+            continue
+        values[key] = tuple(value) if isinstance(value, list) else value
+    try:
+        return cls(**values)
+    except TypeError as exc:
+        out.append(f"{path or 'config'}: {exc}")
+        return cls()
+
+
+def mission_config(raw: dict[str, Any] | None, source: str = "config") -> MissionConfig:
+    """Defaults overridden by ``raw``; every problem reported at once."""
+    problems: list[str] = []
+    if raw is not None and not isinstance(raw, dict):
+        raise ConfigError([f"mission settings must be a table, got {type(raw).__name__}"], source)
+    cfg = _build(MissionConfig, raw or {}, "", problems)
+    if not problems:
+        f, t = cfg.follow, cfg.tracking
+        if f.min_distance_m >= f.standoff_m:
+            problems.append(f"follow.min_distance_m ({f.min_distance_m}) must be below follow.standoff_m "
+                            f"({f.standoff_m})")
+        if t.tracker not in ("kcf", "csrt", "mil"):
+            problems.append(f"tracking.tracker: unknown tracker {t.tracker!r} (known: kcf, csrt, mil)")
+        if t.confirm_every < 1 or t.verify_period < 1 or t.fail_limit < 1:
+            problems.append("tracking.confirm_every, verify_period and fail_limit must be at least 1")
+        if cfg.rate_hz <= 0:
+            problems.append("rate_hz: must be > 0")
+    if problems:
+        raise ConfigError(problems, source)
+    return cfg
+
+
+def load_mission_config(path: str | Path | None, scenario_mission: dict[str, Any] | None = None) -> MissionConfig:
+    """A config file (if given) layered over the scenario's ``[mission]`` table over the defaults."""
+    merged: dict[str, Any] = {}
+    for layer in (scenario_mission or {}, _read(path) if path else {}):
+        for k, v in layer.items():
+            merged[k] = {**merged.get(k, {}), **v} if isinstance(v, dict) and isinstance(merged.get(k), dict) else v
+    return mission_config(merged, str(path) if path else "scenario [mission]")
+
+
+def _read(path: str | Path) -> dict[str, Any]:
+    p = Path(path)
+    try:
+        return tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise ConfigError([f"no config file at {p}"], str(p)) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError([f"not valid TOML: {exc}"], str(p)) from None

@@ -1,0 +1,291 @@
+"""Decide-and-act behaviours: watchdog stop, follow, go to the last known position, search, hold lost,
+wait for a first detection, and obstacle avoidance as a filter on whatever command was chosen.
+
+All timeouts run on the mission clock (the frame time), so they mean the same in a fast
+simulation as on the robot.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import py_trees
+
+from behaviours.context import (
+    CLOCK,
+    CMD_VELOCITY,
+    FREE_SPACE,
+    LOCALISATION_OK,
+    MODE,
+    ROBOT_POSE,
+    TARGET_BOX,
+    TARGET_ESTIMATE,
+    TARGET_EVER_SEEN,
+    TARGET_LAST_KNOWN,
+    TARGET_STATUS,
+    MissionBehaviour,
+)
+
+Status = py_trees.common.Status
+STOP = (0.0, 0.0, 0.0)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def body_frame(pose: np.ndarray, xy) -> tuple[float, float]:
+    """Range and bearing (body frame, positive left) of a world point from a robot pose."""
+    dx, dy = float(xy[0]) - pose[0], float(xy[1]) - pose[1]
+    return math.hypot(dx, dy), _wrap(math.atan2(dy, dx) - pose[2])
+
+
+class Stale(MissionBehaviour):
+    """Condition: frames stopped arriving or localisation is no longer trustworthy."""
+
+    READS = (CLOCK, "frame/last_good_t", LOCALISATION_OK)
+
+    def update(self) -> Status:
+        w = self.ctx.config.watchdog
+        age = self.get(CLOCK, 0.0) - self.get("frame/last_good_t", -math.inf)
+        if age > w.frame_timeout_s:
+            self.feedback_message = f"no good frame for {age:.2f} s"
+            return Status.SUCCESS
+        if self.get(LOCALISATION_OK, True) is False:
+            self.feedback_message = "localisation stale"
+            return Status.SUCCESS
+        return Status.FAILURE
+
+
+class Command(MissionBehaviour):
+    """Write a fixed command and a mode (stop, hold still)."""
+
+    WRITES = (CMD_VELOCITY, MODE)
+
+    def __init__(self, name: str, ctx, mode: str, cmd=STOP, status: Status = Status.SUCCESS) -> None:
+        super().__init__(name, ctx)
+        self.mode, self.cmd, self.status = mode, cmd, status
+
+    def update(self) -> Status:
+        self.set(CMD_VELOCITY, self.cmd)
+        self.set(MODE, self.mode)
+        return self.status
+
+
+class TargetInSight(MissionBehaviour):
+    READS = (TARGET_BOX, TARGET_ESTIMATE)
+
+    def update(self) -> Status:
+        return Status.SUCCESS if self.get(TARGET_BOX) is not None or self.get(TARGET_ESTIMATE) is not None \
+            else Status.FAILURE
+
+
+class TargetWasSeen(MissionBehaviour):
+    READS = (TARGET_EVER_SEEN,)
+
+    def update(self) -> Status:
+        return Status.SUCCESS if self.get(TARGET_EVER_SEEN, False) else Status.FAILURE
+
+
+class Follow(MissionBehaviour):
+    """Keep the target centred and hold the standoff distance, with speed scaled by range; never closer
+    than ``min_distance_m`` (it backs away)."""
+
+    READS = (TARGET_BOX, TARGET_ESTIMATE, ROBOT_POSE, TARGET_STATUS)
+    WRITES = (CMD_VELOCITY, MODE)
+
+    def update(self) -> Status:
+        f = self.ctx.config.follow
+        est, box, pose = self.get(TARGET_ESTIMATE), self.get(TARGET_BOX), self.get(ROBOT_POSE)
+        cam = self.ctx.camera
+        if est is not None:
+            rng, bearing = body_frame(pose, est[0])
+        else:  # a box without depth: bearing from the pixel only, no range
+            u = box[0] + box[2] / 2
+            rng, bearing = None, cam.yaw_rad - math.atan((u - cam.cx) / cam.fx)
+        wz = float(np.clip(f.k_yaw * bearing, -f.max_yaw_rate_rps, f.max_yaw_rate_rps))
+        v = 0.0
+        if rng is not None and not f.rotate_only:
+            if rng < f.min_distance_m:
+                v = -0.15
+            else:
+                v_max = f.max_speed_mps * min(1.0, rng / (2.0 * f.standoff_m))
+                v = float(np.clip(f.k_linear * (rng - f.standoff_m), -0.15, v_max))
+            v *= max(0.0, math.cos(min(abs(bearing) * 1.5, math.pi / 2)))  # turn to it before driving at it
+        self.set(CMD_VELOCITY, (v * math.cos(bearing), v * math.sin(bearing), wz))
+        status = self.get(TARGET_STATUS)
+        if status == "reacquiring":
+            mode = "reacquiring"
+        elif rng is not None and rng > f.standoff_m + 0.4 and not f.rotate_only:
+            mode = "approaching"
+        else:
+            mode = "tracking"
+        self.set(MODE, mode)
+        self.feedback_message = f"{mode}: range {rng if rng is None else round(rng, 2)} m, " \
+                                f"bearing {math.degrees(bearing):.0f} deg"
+        return Status.SUCCESS
+
+
+class TimedStage(MissionBehaviour):
+    """A recovery stage with a timeout on the mission clock."""
+
+    READS = (CLOCK,)
+    timeout_s = 10.0
+
+    def initialise(self) -> None:
+        self.t0 = None
+
+    def elapsed(self) -> float:
+        now = self.get(CLOCK, 0.0)
+        if self.t0 is None:
+            self.t0 = now
+        return now - self.t0
+
+
+class GoToLastKnown(TimedStage):
+    """Drive to where the target was last measured (facing it), stopping short; done on arrival or timeout."""
+
+    READS = (CLOCK, TARGET_LAST_KNOWN, ROBOT_POSE)
+    WRITES = (CMD_VELOCITY, MODE)
+
+    def update(self) -> Status:
+        r = self.ctx.config.recovery
+        if self.elapsed() > r.go_to_last_known_s:
+            self.feedback_message = "timed out"
+            return Status.SUCCESS
+        last = self.get(TARGET_LAST_KNOWN)
+        if last is None:
+            return Status.SUCCESS
+        rng, bearing = body_frame(self.get(ROBOT_POSE), last[0])
+        if rng <= r.arrive_m:
+            self.feedback_message = "arrived"
+            return Status.SUCCESS
+        f = self.ctx.config.follow
+        v = min(f.max_speed_mps, 0.6 * (rng - r.arrive_m) + 0.1) * max(0.0, math.cos(min(abs(bearing) * 1.5,
+                                                                                           math.pi / 2)))
+        wz = float(np.clip(f.k_yaw * bearing, -f.max_yaw_rate_rps, f.max_yaw_rate_rps))
+        self.set(CMD_VELOCITY, (v * math.cos(bearing), v * math.sin(bearing), wz))
+        self.set(MODE, "going_to_last_known")
+        self.feedback_message = f"{rng:.2f} m to the last known position"
+        return Status.RUNNING
+
+
+class Search(TimedStage):
+    """Turn left by the search angle, then right past the start by the same angle, then sweep all round."""
+
+    READS = (CLOCK, ROBOT_POSE)
+    WRITES = (CMD_VELOCITY, MODE)
+
+    def initialise(self) -> None:
+        super().initialise()
+        self.start_heading = None
+        self.phase = 0
+        self.turned = 0.0
+        self.last_heading = None
+
+    def update(self) -> Status:
+        r = self.ctx.config.recovery
+        if self.elapsed() > r.search_s:
+            self.feedback_message = "search timed out"
+            return Status.SUCCESS
+        heading = float(self.get(ROBOT_POSE)[2])
+        if self.start_heading is None:
+            self.start_heading = self.last_heading = heading
+        self.turned += _wrap(heading - self.last_heading)
+        self.last_heading = heading
+        a = math.radians(r.search_angle_deg)
+        targets = (a, -a, -a + 2 * math.pi)  # left, right, then a full sweep anticlockwise
+        while self.phase < len(targets):
+            goal = targets[self.phase]
+            direction = 1.0 if self.phase != 1 else -1.0
+            if (goal - self.turned) * direction > 0.03:
+                break
+            self.phase += 1
+        if self.phase >= len(targets):
+            return Status.SUCCESS
+        direction = 1.0 if self.phase != 1 else -1.0
+        self.set(CMD_VELOCITY, (0.0, 0.0, direction * r.search_yaw_rate_rps))
+        self.set(MODE, "searching")
+        self.feedback_message = ("left", "right", "wide sweep")[self.phase]
+        return Status.RUNNING
+
+
+class HoldLost(MissionBehaviour):
+    """The search failed: say so, and hold still until the target shows up again."""
+
+    WRITES = (CMD_VELOCITY, MODE, TARGET_STATUS)
+
+    def initialise(self) -> None:
+        self.ctx.counters.lost_events += 1
+
+    def update(self) -> Status:
+        self.set(CMD_VELOCITY, STOP)
+        self.set(MODE, "lost")
+        self.set(TARGET_STATUS, "lost")
+        self.feedback_message = "target lost; holding still"
+        return Status.RUNNING
+
+
+class AvoidObstacles(MissionBehaviour):
+    """A filter on the chosen command, with staged escalation: slow and steer around, then stop, back off,
+    and try the other side."""
+
+    READS = (CMD_VELOCITY, FREE_SPACE, CLOCK, MODE)
+    WRITES = (CMD_VELOCITY, MODE, "avoid/stage")
+
+    def initialise(self) -> None:
+        self.stage, self.stage_t0, self.side = "clear", 0.0, 1.0
+
+    def _enter(self, stage: str) -> None:
+        self.stage, self.stage_t0 = stage, self.get(CLOCK, 0.0)
+
+    def update(self) -> Status:
+        a = self.ctx.config.avoid
+        free = self.get(FREE_SPACE)
+        vx, vy, wz = self.get(CMD_VELOCITY, STOP)
+        now = self.get(CLOCK, 0.0)
+        speed = math.hypot(vx, vy)
+        if self.stage in ("stop", "back_off", "other_side"):
+            return self._escalate(now, wz)
+        if free is None or speed < 0.02 or vx < 0:  # not moving forward, or nothing seen: nothing to filter
+            self.set("avoid/stage", "clear")
+            return Status.SUCCESS
+        radius = self.ctx.obstacle_config.robot_radius_m
+        heading = math.atan2(vy, vx)
+        ahead = free.nearest(heading - 0.35, heading + 0.35) - radius
+        if ahead <= a.danger_m:
+            self.side = 1.0 if free.nearest(0.1, 1.0) >= free.nearest(-1.0, -0.1) else -1.0
+            self._enter("stop")
+            return self._escalate(now, wz)
+        if ahead < a.slow_m:
+            best = free.best_heading(heading, a.slow_m + radius)
+            scale = (ahead - a.danger_m) / (a.slow_m - a.danger_m)
+            new_heading = heading if best is None else best
+            s = speed * max(0.25, scale)
+            self.set(CMD_VELOCITY, (s * math.cos(new_heading), s * math.sin(new_heading), wz))
+            self.set(MODE, "avoiding")
+            self.set("avoid/stage", "steer")
+            self.feedback_message = f"obstacle {ahead:.2f} m ahead: steering to {math.degrees(new_heading):.0f} deg"
+            return Status.SUCCESS
+        self.set("avoid/stage", "clear")
+        return Status.SUCCESS
+
+    def _escalate(self, now: float, wz: float) -> Status:
+        a = self.ctx.config.avoid
+        dt = now - self.stage_t0
+        if self.stage == "stop" and dt >= a.stop_s:
+            self._enter("back_off")
+        elif self.stage == "back_off" and dt >= a.back_off_s:
+            self._enter("other_side")
+        elif self.stage == "other_side" and dt >= a.back_off_s:
+            self.side = -self.side
+            self._enter("clear")
+            return Status.SUCCESS
+        cmd = {"stop": STOP, "back_off": (-a.back_off_speed_mps, 0.0, 0.0),
+               "other_side": (0.0, self.side * a.back_off_speed_mps, 0.0)}[self.stage]
+        self.set(CMD_VELOCITY, (cmd[0], cmd[1], cmd[2] if self.stage != "stop" else 0.0))
+        self.set(MODE, "avoiding")
+        self.set("avoid/stage", self.stage)
+        self.feedback_message = f"avoiding: {self.stage.replace('_', ' ')}"
+        return Status.SUCCESS

@@ -1,0 +1,341 @@
+"""Perception behaviours: check the frame, localise, keep or acquire the target (Luo et al. Algorithm 1),
+project it into the world, and map obstacles from depth.
+
+Algorithm 1 in tree form: while locked, KCF tracks and every frame is verified by pHash/Hamming
+against the last accepted patch and by the IoU with the last box; the detector runs every N frames
+to confirm the lock and to correct the box size (KCF never changes it). A failed verification, or
+a tracker failure, drops the lock and the detector re-initialises the tracker in the same tick;
+after ``lost_after`` detection failures in a row the target is reported lost.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import py_trees
+
+from behaviours.context import (
+    CLOCK,
+    DETECTIONS,
+    FRAME,
+    FREE_SPACE,
+    LOCALISATION_OK,
+    ROBOT_COV,
+    ROBOT_POSE,
+    TARGET_BOX,
+    TARGET_ESTIMATE,
+    TARGET_EVER_SEEN,
+    TARGET_LAST_KNOWN,
+    TARGET_LOCKED,
+    TARGET_SOURCE,
+    TARGET_STATUS,
+    TARGET_WORLD,
+    VERIFY,
+    MissionBehaviour,
+    Stopwatch,
+)
+from perception.obstacles import free_space_from_depth
+from perception.projection import box_depth, project_box
+from perception.verification import iou
+
+Status = py_trees.common.Status
+
+
+class CheckFrame(MissionBehaviour):
+    """A frame without the camera image, of the wrong type, or out of order is skipped and counted."""
+
+    READS = (FRAME, CLOCK)
+    WRITES = ("frame/last_good_t", "frame/skipped")
+
+    def update(self) -> Status:
+        frame = self.get(FRAME)
+        cam = self.ctx.config.camera
+        img = None if frame is None else frame.images.get(cam)
+        info = self.ctx.camera
+        problem = None
+        if frame is None:
+            problem = "no frame"
+        elif img is None:
+            problem = f"frame has no '{cam}' image"
+        elif not isinstance(img, np.ndarray) or img.dtype != np.uint8 or img.shape[:2] != (info.height, info.width):
+            problem = f"'{cam}' image is not {info.width}x{info.height} uint8"
+        elif frame.t < self.get("frame/last_good_t", -math.inf):
+            problem = f"frame time {frame.t} goes backwards"
+        if problem:
+            self.ctx.counters.skipped_frames += 1
+            self.set("frame/skipped", self.ctx.counters.skipped_frames)
+            self.feedback_message = f"skipped: {problem}"
+            return Status.FAILURE
+        self.set("frame/last_good_t", frame.t)
+        self.feedback_message = f"t={frame.t:.2f}"
+        return Status.SUCCESS
+
+
+class Localise(MissionBehaviour):
+    """Kalman-fused robot pose: odometry and IMU predict, the marker localiser corrects (gated)."""
+
+    READS = (FRAME, CLOCK)
+    WRITES = (ROBOT_POSE, ROBOT_COV, LOCALISATION_OK)
+
+    def update(self) -> Status:
+        frame = self.get(FRAME)
+        loc = self.ctx.localiser
+        with Stopwatch(self.ctx, "localise"):
+            loc.predict(frame.t, frame.odometry, frame.imu)
+            if frame.marker is not None:
+                loc.update_marker(frame.t, frame.marker)
+        self.set(ROBOT_POSE, np.array(loc.pose, dtype=float))
+        self.set(ROBOT_COV, np.array(loc.cov, dtype=float))
+        ok = not loc.stale(frame.t)
+        self.set(LOCALISATION_OK, ok)
+        x, y, th = loc.pose
+        self.feedback_message = f"pose ({x:.2f}, {y:.2f}, {math.degrees(th):.0f} deg){'' if ok else ' STALE'}"
+        return Status.SUCCESS
+
+
+class IsLocked(MissionBehaviour):
+    READS = (TARGET_LOCKED,)
+
+    def update(self) -> Status:
+        return Status.SUCCESS if self.get(TARGET_LOCKED, False) else Status.FAILURE
+
+
+class TrackStep(MissionBehaviour):
+    """One KCF update; a tracker failure drops the lock."""
+
+    READS = (FRAME,)
+    WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_LOCKED)
+
+    def update(self) -> Status:
+        frame = self.get(FRAME)
+        with Stopwatch(self.ctx, "track"):
+            ok, box = self.ctx.tracker.update(frame.images[self.ctx.config.camera])
+        if not ok or box is None:
+            self.set(TARGET_LOCKED, False)
+            self.set(TARGET_BOX, None)
+            self.feedback_message = "tracker lost the target"
+            return Status.FAILURE
+        self.set(TARGET_BOX, tuple(float(v) for v in box))
+        self.set(TARGET_SOURCE, "tracker")
+        self.feedback_message = f"box {tuple(round(v) for v in box)}"
+        return Status.SUCCESS
+
+
+class VerifyTrack(MissionBehaviour):
+    """pHash/Hamming and IoU checks of Algorithm 1; fails (dropping the lock) when the track is wrong."""
+
+    READS = (FRAME, TARGET_BOX)
+    WRITES = (VERIFY, TARGET_LOCKED, TARGET_BOX)
+
+    def update(self) -> Status:
+        frame, box = self.get(FRAME), self.get(TARGET_BOX)
+        with Stopwatch(self.ctx, "verify"):
+            res = self.ctx.verifier.check(frame.images[self.ctx.config.camera], box)
+        self.set(VERIFY, res)
+        if res.checked and not res.ok:
+            self.ctx.counters.verification_failures += 1
+        if res.track_wrong:
+            self.set(TARGET_LOCKED, False)
+            self.set(TARGET_BOX, None)
+            self.feedback_message = f"track wrong: {res.reason}"
+            return Status.FAILURE
+        self.feedback_message = f"hamming {res.hamming}, iou {res.iou if res.iou is None else round(res.iou, 2)}"
+        return Status.SUCCESS
+
+
+def _class_detections(ctx, detections) -> list:
+    return [d for d in detections if d.label == ctx.target_class]
+
+
+def _predicted_pixel_ok(ctx, bb_get, box) -> bool:
+    """Does a box lie where the target filter predicts the target (in the world, through depth)?"""
+    frame, pose = bb_get(FRAME), bb_get(ROBOT_POSE)
+    pred = ctx.target_filter.predict(frame.t) if ctx.target_filter.estimate() is not None else None
+    if pred is None or frame.depth is None:
+        return True
+    sample = box_depth(frame.depth, box)
+    if sample is None:
+        return True  # nothing to contradict it
+    est = project_box(box, sample, ctx.camera, pose, surface_offset_m=ctx.target_radius_m)
+    mean, cov = pred
+    gate = ctx.config.tracking.gate_m + 2.0 * math.sqrt(max(np.trace(np.asarray(cov)), 0.0))
+    return float(np.hypot(*(np.asarray(est.xy) - np.asarray(mean)))) <= gate
+
+
+class ConfirmLock(MissionBehaviour):
+    """Every N frames the detector confirms the lock: it fixes the box size (KCF keeps it fixed) and
+    replaces a drifting track only with a detection that looks like the target and lies where it
+    should be, never with a bystander."""
+
+    READS = (FRAME, TARGET_BOX, ROBOT_POSE)
+    WRITES = (TARGET_BOX, TARGET_SOURCE, DETECTIONS)
+
+    def initialise(self) -> None:
+        pass
+
+    def update(self) -> Status:
+        cfg = self.ctx.config.tracking
+        frame, box = self.get(FRAME), self.get(TARGET_BOX)
+        self.set(DETECTIONS, None)
+        if frame.tick % cfg.confirm_every:
+            return Status.SUCCESS
+        img = frame.images[self.ctx.config.camera]
+        with Stopwatch(self.ctx, "detect"):
+            dets = _class_detections(self.ctx, self.ctx.detector.detect(img))
+        self.ctx.counters.detector_runs += 1
+        self.set(DETECTIONS, dets)
+        if not dets:
+            self.feedback_message = "confirm: no detection (keeping the track)"
+            return Status.SUCCESS
+        best = max(dets, key=lambda d: iou(d.box, box))
+        overlap = iou(best.box, box)
+        if overlap >= 0.5:
+            w, h = box[2], box[3]
+            if abs(best.box[2] - w) > cfg.resize_ratio * w or abs(best.box[3] - h) > cfg.resize_ratio * h:
+                self._reinit(img, best.box, "box size corrected from the detection", source="detector")
+            self.feedback_message = f"confirmed (iou {overlap:.2f})"
+            self.ctx.appearance.learn(img, best.box)
+            return Status.SUCCESS
+        candidates = [d for d in dets if self.ctx.appearance.matches(img, d.box)
+                      and _predicted_pixel_ok(self.ctx, self.get, d.box)]
+        if candidates and not self.ctx.appearance.matches(img, box):
+            pick = max(candidates, key=lambda d: self.ctx.appearance.similarity(img, d.box))
+            self._reinit(img, pick.box, "track disagreed with a matching detection")
+            return Status.SUCCESS
+        self.feedback_message = "confirm: detections disagree but none is the target (keeping the track)"
+        return Status.SUCCESS
+
+    def _reinit(self, img, box, why: str, source: str = "reinit") -> None:
+        self.ctx.tracker.reinit(img, box)
+        self.ctx.verifier.reset(img, box)
+        self.ctx.counters.reinitialisations += source == "reinit"
+        self.set(TARGET_BOX, tuple(float(v) for v in box))
+        self.set(TARGET_SOURCE, source)
+        self.feedback_message = f"re-initialised: {why}"
+
+
+class Acquire(MissionBehaviour):
+    """Detect, choose the target among the detections, and (re-)initialise the tracker on it."""
+
+    READS = (FRAME, ROBOT_POSE, TARGET_EVER_SEEN, TARGET_STATUS)
+    WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_LOCKED, DETECTIONS, TARGET_EVER_SEEN, TARGET_STATUS,
+              "target/misses")
+
+    def update(self) -> Status:
+        frame = self.get(FRAME)
+        img = frame.images[self.ctx.config.camera]
+        with Stopwatch(self.ctx, "detect"):
+            dets = _class_detections(self.ctx, self.ctx.detector.detect(img))
+        self.ctx.counters.detector_runs += 1
+        self.set(DETECTIONS, dets)
+        ever = self.get(TARGET_EVER_SEEN, False)
+        if ever:
+            dets = [d for d in dets if self.ctx.appearance.matches(img, d.box)
+                    and _predicted_pixel_ok(self.ctx, self.get, d.box)]
+        if not dets:
+            self.feedback_message = "no detection of the target"
+            return Status.FAILURE
+        if ever:
+            pick = max(dets, key=lambda d: self.ctx.appearance.similarity(img, d.box) + 0.2 * d.score)
+        else:  # first lock: the most confident detection, nearest the image centre on ties
+            cx = self.ctx.camera.cx
+            pick = max(dets, key=lambda d: d.score - 0.1 * abs(d.box[0] + d.box[2] / 2 - cx) / cx)
+        tracker = self.ctx.tracker
+        if tracker is None:
+            tracker = self.ctx.tracker = self.ctx.tracker_factory()
+            tracker.init(img, pick.box)
+        else:
+            tracker.reinit(img, pick.box)
+        self.ctx.verifier.reset(img, pick.box)
+        if not ever:
+            self.ctx.appearance.learn(img, pick.box)
+        else:
+            self.ctx.counters.reacquisitions += self.get(TARGET_STATUS) in ("unseen", "lost")
+            self.ctx.counters.reinitialisations += 1
+        self.set(TARGET_EVER_SEEN, True)
+        self.set(TARGET_LOCKED, True)
+        self.set(TARGET_BOX, tuple(float(v) for v in pick.box))
+        self.set(TARGET_SOURCE, "detector" if not ever else "reinit")
+        self.set(TARGET_STATUS, "reacquiring" if ever else "tracking")
+        self.set("target/misses", 0)
+        self.feedback_message = f"locked on {pick.label} {pick.score:.2f}"
+        return Status.SUCCESS
+
+
+class NoTarget(MissionBehaviour):
+    """Neither tracker nor detector has the target this tick; after ``lost_after`` misses it is lost."""
+
+    READS = (TARGET_EVER_SEEN, "target/misses")
+    WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_STATUS, "target/misses")
+
+    def update(self) -> Status:
+        misses = self.get("target/misses", 0) + 1
+        self.set("target/misses", misses)
+        self.set(TARGET_BOX, None)
+        self.set(TARGET_SOURCE, None)
+        if not self.get(TARGET_EVER_SEEN, False):
+            self.set(TARGET_STATUS, "waiting")
+            self.feedback_message = "waiting for a first detection"
+        else:
+            status = "lost" if misses >= self.ctx.config.tracking.lost_after else "unseen"
+            self.set(TARGET_STATUS, status)
+            self.feedback_message = f"target {status} ({misses} misses)"
+        return Status.SUCCESS
+
+
+class MarkTracking(MissionBehaviour):
+    READS = (TARGET_SOURCE,)
+    WRITES = (TARGET_STATUS, "target/misses")
+
+    def update(self) -> Status:
+        self.set(TARGET_STATUS, "tracking")
+        self.set("target/misses", 0)
+        return Status.SUCCESS
+
+
+class EstimateTarget(MissionBehaviour):
+    """Depth over the box, Luo eq. 3-5 into the world, then the constant-velocity target filter."""
+
+    READS = (FRAME, TARGET_BOX, ROBOT_POSE, ROBOT_COV)
+    WRITES = (TARGET_WORLD, TARGET_ESTIMATE, TARGET_LAST_KNOWN)
+
+    def update(self) -> Status:
+        frame, box = self.get(FRAME), self.get(TARGET_BOX)
+        tf = self.ctx.target_filter
+        world = None
+        with Stopwatch(self.ctx, "estimate"):
+            if box is not None and frame.depth is not None:
+                sample = box_depth(frame.depth, box)
+                if sample is not None:
+                    world = project_box(box, sample, self.ctx.camera, self.get(ROBOT_POSE), self.get(ROBOT_COV),
+                                        surface_offset_m=self.ctx.target_radius_m)
+                    if tf.update(frame.t, world.xy, world.cov):
+                        self.set(TARGET_LAST_KNOWN, (np.array(world.xy, dtype=float), frame.t))
+        self.set(TARGET_WORLD, world)
+        est = None
+        if tf.estimate() is not None and tf.time_since_update(frame.t) <= self.ctx.config.recovery.coast_s:
+            est = tf.predict(frame.t)
+        self.set(TARGET_ESTIMATE, est)
+        self.feedback_message = "no estimate" if est is None else f"target at ({est[0][0]:.2f}, {est[0][1]:.2f})"
+        return Status.SUCCESS
+
+
+class MapObstacles(MissionBehaviour):
+    """Free space by bearing from the depth image, with the floor and the target itself removed."""
+
+    READS = (FRAME, TARGET_BOX)
+    WRITES = (FREE_SPACE,)
+
+    def update(self) -> Status:
+        frame, box = self.get(FRAME), self.get(TARGET_BOX)
+        if frame.depth is None:
+            self.set(FREE_SPACE, None)
+            return Status.SUCCESS
+        with Stopwatch(self.ctx, "obstacles"):
+            free = free_space_from_depth(frame.depth, self.ctx.camera, self.ctx.obstacle_config,
+                                         exclude=[box] if box is not None else None)
+        self.set(FREE_SPACE, free)
+        near = float(np.min(free.ranges_m)) if len(free.ranges_m) else math.inf
+        self.feedback_message = f"nearest obstacle {near:.2f} m"
+        return Status.SUCCESS

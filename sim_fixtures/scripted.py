@@ -1,0 +1,48 @@
+"""Pre-set detector outputs for tree tests: each branch of the mission is tested alone on fixture
+streams whose detector answers are scripted, so a test says exactly what the robot was told.
+
+``ScriptedDetector`` answers from the stream's ground truth (the visible box of the chosen actor,
+optionally jittered, dropped on given ticks, or replaced by another actor's box), which is the
+detector a test wants to control; it is never used by the product.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from perception.detectors.base import Detection
+from perception.frames import FrameBundle
+
+
+class ScriptedDetector:
+    """Answers ``detect`` from the ground truth of the bundle most recently given to ``see``."""
+
+    def __init__(self, camera: str = "left", label: str = "robot", actors: tuple[str, ...] = ("target",),
+                 drop: Callable[[int], bool] | None = None, jitter_px: float = 0.0, seed: int = 0,
+                 min_visible: float = 0.3) -> None:
+        self.camera, self.label, self.actors = camera, label, actors
+        self.drop = drop or (lambda tick: False)
+        self.jitter, self.rng, self.min_visible = jitter_px, np.random.default_rng(seed), min_visible
+        self.names = (label,)
+        self.bundle: FrameBundle | None = None
+        self.calls = 0
+
+    def see(self, bundle: FrameBundle) -> None:
+        self.bundle = bundle
+
+    def detect(self, image: np.ndarray) -> list[Detection]:
+        self.calls += 1
+        b = self.bundle
+        if b is None or b.truth is None or self.drop(b.tick):
+            return []
+        out = []
+        for truth in b.truth.boxes.get(self.camera, []):
+            if truth.actor not in self.actors or truth.box is None or truth.visible_fraction < self.min_visible:
+                continue
+            x, y, w, h = truth.box
+            if self.jitter:
+                x, y = x + self.rng.normal(0, self.jitter), y + self.rng.normal(0, self.jitter)
+            out.append(Detection((float(x), float(y), float(w), float(h)), 0.9, 0, self.label, "scripted"))
+        return out
