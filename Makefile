@@ -22,11 +22,11 @@ $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
 install: $(VENV)/.installed
 install-test: $(VENV)/.installed-test
 
-# The default simulated mission, headless: report and recording under runs/.
-# (Until the mission tree lands this runs the simulator alone on the default scenario.)
+# The default simulated mission, headless: report and trace (the run's recording, one line per tick)
+# under runs/.
 run: install
-	$(BIN)/target-tracker sim $(SCENARIO) --record $(RUN_DIR)/stream --rgb-format jpeg --max-ticks 150 \
-		--report $(RUN_DIR)/report.json
+	@mkdir -p $(RUN_DIR)
+	$(BIN)/target-tracker run $(SCENARIO) --headless --trace $(RUN_DIR)/trace.jsonl --report $(RUN_DIR)/report.json
 
 test: install-test
 	$(BIN)/python -m pytest -q
@@ -36,6 +36,18 @@ test-quick: install-test
 
 bench: install-test
 	$(BIN)/python -m bench.bench_render --json runs/bench/render.json
+	$(BIN)/python -m bench.bench_loop --json runs/bench/loop.json
+	$(BIN)/target-tracker detector eval --model models/rgb_detector.onnx --data runs/datasets/rgb_test --threads 1
+	$(BIN)/target-tracker detector eval --model models/thermal_detector.onnx --data runs/datasets/thermal_test --threads 1
+	$(BIN)/target-tracker detector eval --detector thermal_blob --data runs/datasets/thermal_test
+
+bench: runs/datasets/rgb_test/data.yaml runs/datasets/thermal_test/data.yaml
+
+# Held-out test splits, rendered with seeds never used in training (see models/MODEL_CARD.md).
+runs/datasets/rgb_test/data.yaml: | install
+	$(BIN)/target-tracker dataset --out runs/datasets/rgb_test --n 600 --seed 1001 --modality rgb --split 0,0,1
+runs/datasets/thermal_test/data.yaml: | install
+	$(BIN)/target-tracker dataset --out runs/datasets/thermal_test --n 600 --seed 1002 --modality thermal --split 0,0,1
 
 lint: install-test
 	$(BIN)/ruff check .

@@ -157,7 +157,7 @@ def _run(args: argparse.Namespace) -> int:
     from perception.detectors.base import DetectorError
     from sim_fixtures.recording import RecordingError, open_stream
 
-    source = None
+    source = cameras = None
     target = Path(args.scenario)
     try:
         if target.is_dir():
@@ -165,12 +165,12 @@ def _run(args: argparse.Namespace) -> int:
             from sim_fixtures.scenario import scenario_from_dict
 
             scenario = scenario_from_dict(stream.scenario_raw, str(target))
-            source = _replay_with_cameras(stream)
+            source, cameras = iter(stream), stream.cameras
         else:
             scenario = load_scenario(args.scenario)
         config = load_mission_config(args.config, scenario.mission)
         out = run_mission(scenario, config, max_ticks=args.max_ticks, trace=args.trace, report=args.report,
-                          progress=not args.quiet, realtime=args.realtime, source=source)
+                          progress=not args.quiet, realtime=args.realtime, source=source, cameras=cameras)
     except (ConfigError, DetectorError, RecordingError) as exc:
         for line in getattr(exc, "problems", [str(exc)]):
             print(f"{getattr(exc, 'source', 'error')}: {line}" if hasattr(exc, "problems") else line,
@@ -185,13 +185,6 @@ def _run(args: argparse.Namespace) -> int:
         if path:
             print(f"  wrote {path}")
     return 0
-
-
-def _replay_with_cameras(stream):
-    for bundles in stream:
-        for name, b in bundles.items():
-            b.extras["cameras"] = stream.cameras[name]
-        yield bundles
 
 
 def _tree(args: argparse.Namespace) -> int:

@@ -34,13 +34,13 @@ class DetectorConfig:
 @dataclass(frozen=True)
 class TrackingConfig:
     tracker: str = "kcf"  # kcf | csrt | mil
-    hamming_max: int = 20
-    iou_min: float = 0.3
+    hamming_max: int = 18  # measured: same target frame to frame 95th pct 11-13, background median 29
+    iou_min: float = 0.35  # measured: frame to frame at least 0.68; a jump to another object gives 0
     fail_limit: int = 2  # consecutive failed checks before the track is declared wrong
     verify_period: int = 1  # verify every N frames
     confirm_every: int = 10  # run the detector every N frames while tracking
     lost_after: int = 8  # detection failures in a row before the target is reported lost
-    appearance_min: float = 0.55  # a detection must look this much like the target to replace the track
+    appearance_min: float = 0.45  # measured: true target 0.57-0.92, bystander 0.07-0.33
     gate_m: float = 1.2  # ... and lie this close to where the target filter predicts it
     resize_ratio: float = 0.2  # re-initialise KCF when the detection's size differs by more than this
 
@@ -63,6 +63,7 @@ class AvoidConfig:
     stop_s: float = 0.6
     back_off_s: float = 1.2
     back_off_speed_mps: float = 0.15
+    side_margin_m: float = 0.15  # corridor checked ahead: the robot's width plus this on each side
 
 
 @dataclass(frozen=True)

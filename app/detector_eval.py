@@ -196,6 +196,10 @@ def _build_detector(detector_or_model_path: Any, detector: str, threads: int,
             det = create_detector(detector, model_path=detector_or_model_path, **config)
             return det, str(detector_or_model_path)
         if detector_or_model_path is not None:
+            from perception.detectors.registry import detector_options
+
+            if "model_path" not in detector_options(detector):
+                raise DetectorError(f"{detector} takes no model (got {detector_or_model_path}); leave --model out")
             config.setdefault("model_path", detector_or_model_path)
         det = create_detector(detector, **config)
         return det, detector if detector_or_model_path is None else str(detector_or_model_path)

@@ -35,10 +35,10 @@ from behaviours.context import (
     MissionContext,
 )
 from behaviours.tree import build_mission_tree
-from perception.detectors.registry import create_detector
+from perception.detectors.registry import create_detector, detector_options
 from perception.frames import CameraInfo, FrameBundle
 from perception.localisation import Localiser, LocaliserConfig
-from perception.obstacles import ObstacleConfig
+from perception.obstacles import ObstacleConfig, ObstacleMemory
 from perception.target_filter import TargetFilter, TargetFilterConfig
 from perception.trackers.registry import create_tracker
 from perception.verification import AppearanceModel, TrackVerifier, VerifierConfig
@@ -69,21 +69,24 @@ class RateKeeper:
 
 
 def build_context(robot: str, camera: CameraInfo, config: MissionConfig, target_class: str,
-                  start_pose: tuple[float, float, float], detector: Any = None) -> MissionContext:
+                  start_pose: tuple[float, float, float], detector: Any = None,
+                  tracker_factory: Callable[[], Any] | None = None) -> MissionContext:
     """Every component of one robot, built before the first tick (a missing model fails here)."""
     d, t = config.detector, config.tracking
     if detector is None:
-        detector = create_detector(d.plugin, model_path=d.model, conf_threshold=d.conf_threshold,
-                                   iou_threshold=d.iou_threshold, threads=d.threads, providers=list(d.providers))
+        offered = {"model_path": d.model, "conf_threshold": d.conf_threshold, "iou_threshold": d.iou_threshold,
+                   "threads": d.threads, "providers": list(d.providers)}
+        accepted = set(detector_options(d.plugin))
+        detector = create_detector(d.plugin, **{k: v for k, v in offered.items() if k in accepted})
     return MissionContext(
         robot=robot, camera=camera, config=config, detector=detector,
-        tracker_factory=lambda: create_tracker(t.tracker),
+        tracker_factory=tracker_factory or (lambda: create_tracker(t.tracker)),
         verifier=TrackVerifier(VerifierConfig(hamming_max=t.hamming_max, iou_min=t.iou_min, fail_limit=t.fail_limit,
                                               period=t.verify_period)),
         appearance=AppearanceModel(threshold=t.appearance_min),
         localiser=Localiser(start_pose, LocaliserConfig()),
         target_filter=TargetFilter(TargetFilterConfig()),
-        obstacle_config=ObstacleConfig(),
+        obstacle_config=ObstacleConfig(), obstacle_memory=ObstacleMemory(),
         target_class=target_class, target_radius_m=TARGET_RADIUS_M.get(target_class, 0.15),
     )
 
@@ -237,28 +240,30 @@ def target_class_of(scenario: Scenario, config: MissionConfig) -> str:
 def run_mission(scenario: Scenario, config: MissionConfig, *, max_ticks: int | None = None,
                 trace: Path | None = None, report: Path | None = None, progress: bool = False,
                 realtime: bool = False, source: Iterator[dict[str, FrameBundle]] | None = None,
+                cameras: dict[str, dict[str, CameraInfo]] | None = None,
                 detector_factory: Callable[[str], Any] | None = None,
+                tracker_factory: Callable[[str], Callable[[], Any]] | None = None,
                 on_tick: Callable[[dict[str, Any], dict[str, FrameBundle]], None] | None = None,
                 before_tick: Callable[[str, FrameBundle], None] | None = None) -> dict[str, Any]:
     """Run every robot's tree over the scenario; write the trace (JSON lines) and the report (JSON)."""
     py_trees.blackboard.Blackboard.clear()
     sim = None if source is not None else Simulator(scenario)
-    infos = sim.camera_infos() if sim else None
+    infos = sim.camera_infos() if sim else cameras
+    if infos is None:
+        raise ValueError("a source other than the simulator needs the robots' camera calibrations (cameras=...)")
     target_class = target_class_of(scenario, config)
     n = scenario.n_ticks if max_ticks is None else min(max_ticks, scenario.n_ticks)
     runs: dict[str, RobotRun] = {}
-    if source is None:
-        bundles = sim.reset()
-    else:
-        bundles = next(source)
-    for name, b in bundles.items():
-        cams = infos[name] if infos else b.extras.get("cameras", {})
+    bundles = sim.reset() if source is None else next(source)
+    for name in bundles:
+        cams = infos.get(name, {})
         if config.camera not in cams:
             raise ValueError(f"robot {name!r} has no camera {config.camera!r} (has: {sorted(cams)})")
         spec = scenario.robot(name)
         det = detector_factory(name) if detector_factory else None
+        trk = tracker_factory(name) if tracker_factory else None
         runs[name] = make_robot_run(build_context(name, cams[config.camera], config, target_class,
-                                                  spec.start_pose, det))
+                                                  spec.start_pose, det, trk))
     lines: list[dict[str, Any]] = []
     loop_ms: list[float] = []
     rate = RateKeeper(config.rate_hz, realtime)

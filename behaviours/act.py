@@ -26,6 +26,7 @@ from behaviours.context import (
     TARGET_STATUS,
     MissionBehaviour,
 )
+from perception.obstacles import corridor_distance
 
 Status = py_trees.common.Status
 STOP = (0.0, 0.0, 0.0)
@@ -65,12 +66,12 @@ class Command(MissionBehaviour):
 
     def __init__(self, name: str, ctx, mode: str, cmd=STOP, status: Status = Status.SUCCESS) -> None:
         super().__init__(name, ctx)
-        self.mode, self.cmd, self.status = mode, cmd, status
+        self.mode, self.cmd, self.result = mode, cmd, status
 
     def update(self) -> Status:
         self.set(CMD_VELOCITY, self.cmd)
         self.set(MODE, self.mode)
-        return self.status
+        return self.result
 
 
 class TargetInSight(MissionBehaviour):
@@ -108,12 +109,13 @@ class Follow(MissionBehaviour):
         v = 0.0
         if rng is not None and not f.rotate_only:
             if rng < f.min_distance_m:
-                v = -0.15
+                v = -0.3
             else:
                 v_max = f.max_speed_mps * min(1.0, rng / (2.0 * f.standoff_m))
-                v = float(np.clip(f.k_linear * (rng - f.standoff_m), -0.15, v_max))
+                v = float(np.clip(f.k_linear * (rng - f.standoff_m), -0.3, v_max))
             v *= max(0.0, math.cos(min(abs(bearing) * 1.5, math.pi / 2)))  # turn to it before driving at it
-        self.set(CMD_VELOCITY, (v * math.cos(bearing), v * math.sin(bearing), wz))
+        # drive along the camera axis only: the path the robot sweeps is then the one its camera checks
+        self.set(CMD_VELOCITY, (v, 0.0, wz))
         status = self.get(TARGET_STATUS)
         if status == "reacquiring":
             mode = "reacquiring"
@@ -165,7 +167,7 @@ class GoToLastKnown(TimedStage):
         v = min(f.max_speed_mps, 0.6 * (rng - r.arrive_m) + 0.1) * max(0.0, math.cos(min(abs(bearing) * 1.5,
                                                                                            math.pi / 2)))
         wz = float(np.clip(f.k_yaw * bearing, -f.max_yaw_rate_rps, f.max_yaw_rate_rps))
-        self.set(CMD_VELOCITY, (v * math.cos(bearing), v * math.sin(bearing), wz))
+        self.set(CMD_VELOCITY, (v, 0.0, wz))
         self.set(MODE, "going_to_last_known")
         self.feedback_message = f"{rng:.2f} m to the last known position"
         return Status.RUNNING
@@ -228,13 +230,18 @@ class HoldLost(MissionBehaviour):
 
 
 class AvoidObstacles(MissionBehaviour):
-    """A filter on the chosen command, with staged escalation: slow and steer around, then stop, back off,
-    and try the other side."""
+    """A filter on the chosen command with staged escalation. Motion is along the camera axis, so the
+    corridor of the robot's width straight ahead is exactly what it would sweep: slow down and turn
+    toward free space when the corridor is blocked within ``slow_m``; when it is blocked within
+    ``danger_m``: stop, back off, then turn to the other side and carry on."""
 
-    READS = (CMD_VELOCITY, FREE_SPACE, CLOCK, MODE)
+    READS = (CMD_VELOCITY, FREE_SPACE, CLOCK, MODE, ROBOT_POSE)
     WRITES = (CMD_VELOCITY, MODE, "avoid/stage")
 
-    def initialise(self) -> None:
+    def __init__(self, name: str, ctx) -> None:
+        super().__init__(name, ctx)
+        # not in initialise(): py_trees calls that on every tick of a behaviour that returned SUCCESS,
+        # and the escalation must survive from tick to tick
         self.stage, self.stage_t0, self.side = "clear", 0.0, 1.0
 
     def _enter(self, stage: str) -> None:
@@ -244,47 +251,49 @@ class AvoidObstacles(MissionBehaviour):
         a = self.ctx.config.avoid
         free = self.get(FREE_SPACE)
         vx, vy, wz = self.get(CMD_VELOCITY, STOP)
-        now = self.get(CLOCK, 0.0)
-        speed = math.hypot(vx, vy)
-        if self.stage in ("stop", "back_off", "other_side"):
-            return self._escalate(now, wz)
-        if free is None or speed < 0.02 or vx < 0:  # not moving forward, or nothing seen: nothing to filter
+        if self.stage != "clear":
+            return self._escalate(wz)
+        if free is None or vx <= 0.02:  # not driving forward: nothing to filter
             self.set("avoid/stage", "clear")
             return Status.SUCCESS
-        radius = self.ctx.obstacle_config.robot_radius_m
-        heading = math.atan2(vy, vx)
-        ahead = free.nearest(heading - 0.35, heading + 0.35) - radius
-        if ahead <= a.danger_m:
-            self.side = 1.0 if free.nearest(0.1, 1.0) >= free.nearest(-1.0, -0.1) else -1.0
+        radius = free.robot_radius_m
+        width = 2.0 * radius + 2 * a.side_margin_m
+        memory = self.ctx.obstacle_memory
+        remembered = math.inf if memory is None else corridor_distance(memory.points_body(self.get(ROBOT_POSE)),
+                                                                         width)
+        if remembered <= radius + a.danger_m or not free.clear_ahead(width, radius + a.danger_m):
+            left, right = free.nearest(0.05, 1.0), free.nearest(-1.0, -0.05)
+            self.side = 1.0 if left >= right else -1.0
             self._enter("stop")
-            return self._escalate(now, wz)
-        if ahead < a.slow_m:
-            best = free.best_heading(heading, a.slow_m + radius)
-            scale = (ahead - a.danger_m) / (a.slow_m - a.danger_m)
-            new_heading = heading if best is None else best
-            s = speed * max(0.25, scale)
-            self.set(CMD_VELOCITY, (s * math.cos(new_heading), s * math.sin(new_heading), wz))
+            return self._escalate(wz)
+        if remembered <= radius + a.slow_m or not free.clear_ahead(width, radius + a.slow_m):
+            best = free.best_heading(0.0, radius + a.slow_m)
+            turn = self.side if best is None else (1.0 if best >= 0 else -1.0)
+            ahead = min(free.nearest(-0.3, 0.3), remembered) - radius
+            scale = max(0.2, min(1.0, (ahead - a.danger_m) / max(a.slow_m - a.danger_m, 1e-6)))
+            steer = 0.9 * turn if best is None else float(np.clip(2.0 * best, -1.0, 1.0))
+            self.set(CMD_VELOCITY, (vx * scale, 0.0, steer))
             self.set(MODE, "avoiding")
             self.set("avoid/stage", "steer")
-            self.feedback_message = f"obstacle {ahead:.2f} m ahead: steering to {math.degrees(new_heading):.0f} deg"
+            self.feedback_message = f"obstacle {ahead:.2f} m ahead: slowing, turning {'left' if steer > 0 else 'right'}"
             return Status.SUCCESS
         self.set("avoid/stage", "clear")
         return Status.SUCCESS
 
-    def _escalate(self, now: float, wz: float) -> Status:
+    def _escalate(self, wz: float) -> Status:
         a = self.ctx.config.avoid
-        dt = now - self.stage_t0
+        dt = self.get(CLOCK, 0.0) - self.stage_t0
         if self.stage == "stop" and dt >= a.stop_s:
             self._enter("back_off")
         elif self.stage == "back_off" and dt >= a.back_off_s:
             self._enter("other_side")
         elif self.stage == "other_side" and dt >= a.back_off_s:
-            self.side = -self.side
             self._enter("clear")
+            self.set("avoid/stage", "clear")
             return Status.SUCCESS
         cmd = {"stop": STOP, "back_off": (-a.back_off_speed_mps, 0.0, 0.0),
-               "other_side": (0.0, self.side * a.back_off_speed_mps, 0.0)}[self.stage]
-        self.set(CMD_VELOCITY, (cmd[0], cmd[1], cmd[2] if self.stage != "stop" else 0.0))
+               "other_side": (0.0, 0.0, 0.9 * self.side)}[self.stage]
+        self.set(CMD_VELOCITY, cmd)
         self.set(MODE, "avoiding")
         self.set("avoid/stage", self.stage)
         self.feedback_message = f"avoiding: {self.stage.replace('_', ' ')}"

@@ -63,6 +63,7 @@ class MissionContext:
     obstacle_config: Any  # perception.obstacles.ObstacleConfig
     target_class: str  # "person" | "robot"
     target_radius_m: float  # near surface to body centre, for projection
+    obstacle_memory: Any = None  # perception.obstacles.ObstacleMemory
     tracker: Any = None
     counters: Counters = field(default_factory=Counters)
     timings_ms: dict[str, float] = field(default_factory=lambda: defaultdict(float))

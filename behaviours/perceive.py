@@ -324,7 +324,7 @@ class EstimateTarget(MissionBehaviour):
 class MapObstacles(MissionBehaviour):
     """Free space by bearing from the depth image, with the floor and the target itself removed."""
 
-    READS = (FRAME, TARGET_BOX)
+    READS = (FRAME, TARGET_BOX, ROBOT_POSE)
     WRITES = (FREE_SPACE,)
 
     def update(self) -> Status:
@@ -333,8 +333,18 @@ class MapObstacles(MissionBehaviour):
             self.set(FREE_SPACE, None)
             return Status.SUCCESS
         with Stopwatch(self.ctx, "obstacles"):
-            free = free_space_from_depth(frame.depth, self.ctx.camera, self.ctx.obstacle_config,
-                                         exclude=[box] if box is not None else None)
+            depth = frame.depth
+            if box is not None:  # the target is no obstacle, but whatever stands in front of it is
+                sample = box_depth(depth, box)
+                if sample is not None:
+                    depth = depth.copy()
+                    x0, y0 = max(int(box[0]), 0), max(int(box[1]), 0)
+                    region = depth[y0:int(box[1] + box[3]) + 1, x0:int(box[0] + box[2]) + 1]
+                    with np.errstate(invalid="ignore"):
+                        region[region > sample.depth_m - 0.35] = np.nan
+            free = free_space_from_depth(depth, self.ctx.camera, self.ctx.obstacle_config)
+            if self.ctx.obstacle_memory is not None:
+                self.ctx.obstacle_memory.add(frame.t, free.points_body, self.get(ROBOT_POSE))
         self.set(FREE_SPACE, free)
         near = float(np.min(free.ranges_m)) if len(free.ranges_m) else math.inf
         self.feedback_message = f"nearest obstacle {near:.2f} m"

@@ -12,7 +12,7 @@
     │   │   ├── EstimateTarget        depth -> eq. 3-5 -> target filter
     │   │   └── MapObstacles          free space from depth
     │   └── FrameSkipped
-    └── Act (sequence)
+    └── Act (parallel: both every tick)
         ├── Decide (selector)
         │   ├── Watchdog: Stale? -> Stop
         │   ├── Follow: TargetInSight? -> Follow
@@ -75,5 +75,8 @@ def build_mission_tree(ctx: MissionContext) -> py_trees.behaviour.Behaviour:
         recover,
         Command("WaitForTarget", ctx, "detecting"),
     ])
-    act = Sequence("Act", memory=False, children=[decide, AvoidObstacles("AvoidObstacles", ctx)])
+    # a parallel ticks both every tick: the avoidance filter also sees the command of a recovery stage that
+    # is still running, and the stage keeps its progress (a sequence would skip the filter while it runs)
+    act = py_trees.composites.Parallel("Act", policy=py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=False),
+                                       children=[decide, AvoidObstacles("AvoidObstacles", ctx)])
     return Sequence("Mission", memory=False, children=[perceive, act])

@@ -135,7 +135,6 @@ class Localiser:
             return
         self.t = float(t)
         self.stats.predictions += 1
-        x, y, th, b = self.ekf.x[:, 0]
         lost = self.odometry_silent(t)
         odo = self.last_odometry
         if lost or odo is None:
@@ -147,36 +146,24 @@ class Localiser:
             speed = math.hypot(vx, vy)
             sv2 = cfg.odom_velocity_std_mps ** 2 + (cfg.odom_velocity_rel_std * speed) ** 2
         if imu is not None:
-            rate, d_rate_db = imu.gyro_z - b, -1.0
+            measured_rate, gyro = imu.gyro_z, True
             sw2 = cfg.gyro_std_rps ** 2
         else:
             self.stats.imu_fallbacks += 1
-            d_rate_db = 0.0
+            gyro = False
             if lost or odo is None:
-                rate, sw2 = 0.0, cfg.lost_yaw_rate_std_rps ** 2 / dt
+                measured_rate, sw2 = 0.0, cfg.lost_yaw_rate_std_rps ** 2 / dt
             else:
-                rate = odo.wz
+                measured_rate = odo.wz
                 sw2 = cfg.odom_yaw_rate_std_rps ** 2 + (cfg.odom_yaw_rate_rel_std * math.hypot(odo.vx, odo.vy)) ** 2
-        # midpoint heading: second order in the turn, close to the exact arc at tick rates
-        thm = th + 0.5 * rate * dt
-        c, s = math.cos(thm), math.sin(thm)
-        dx, dy = dt * (c * vx - s * vy), dt * (s * vx + c * vy)
-        f = np.eye(4)
-        f[0, 2], f[1, 2] = -dy, dx
-        f[0, 3], f[1, 3] = -dy * 0.5 * dt * d_rate_db, dx * 0.5 * dt * d_rate_db
-        f[2, 3] = dt * d_rate_db
-        # inputs [vx, vy, rate] -> state
-        g = np.zeros((4, 3))
-        g[0, 0], g[0, 1], g[1, 0], g[1, 1] = dt * c, -dt * s, dt * s, dt * c
-        g[0, 2], g[1, 2] = -dy * 0.5 * dt, dx * 0.5 * dt
-        g[2, 2] = dt
+        x_new, f, g = motion_model(self.ekf.x[:, 0], vx, vy, measured_rate, dt, gyro)
         q_in = g @ np.diag([sv2, sv2, sw2]) @ g.T
         q = q_in + np.diag([cfg.process_xy_std_mps ** 2 * dt, cfg.process_xy_std_mps ** 2 * dt,
                             cfg.process_theta_std_rps ** 2 * dt, cfg.bias_walk_std ** 2 * dt])
         self.ekf.F, self.ekf.Q = f, q
         self.ekf.P = f @ self.ekf.P @ f.T + q
         self.ekf.P = 0.5 * (self.ekf.P + self.ekf.P.T)
-        self.ekf.x = np.array([[x + dx], [y + dy], [wrap_angle(th + rate * dt)], [b]])
+        self.ekf.x = x_new.reshape(4, 1)
 
     # -- correction --------------------------------------------------------------------------------------------
     def innovation(self, marker: MarkerPose) -> tuple[np.ndarray, np.ndarray, float]:
@@ -231,6 +218,31 @@ class Localiser:
         self._rejected_chain.clear()
         self.stats.reinitialised += 1
         self.last_marker_t = float(t)
+
+
+def motion_model(state: np.ndarray, vx: float, vy: float, measured_rate: float, dt: float, gyro: bool
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One prediction step: new state (4,), Jacobian F (4, 4) over the state, G (4, 3) over ``[vx, vy, rate]``.
+
+    The yaw rate is ``measured_rate - bias`` for the gyro (``gyro=True``), the measured rate as it is
+    otherwise. Position uses the midpoint heading: second order in the turn, within micrometres of the
+    exact arc at tick rates.
+    """
+    x, y, th, b = (float(v) for v in np.asarray(state, dtype=np.float64).reshape(4))
+    d_rate_db = -1.0 if gyro else 0.0
+    rate = measured_rate + d_rate_db * b
+    thm = th + 0.5 * rate * dt
+    c, s = math.cos(thm), math.sin(thm)
+    dx, dy = dt * (c * vx - s * vy), dt * (s * vx + c * vy)
+    f = np.eye(4)
+    f[0, 2], f[1, 2] = -dy, dx
+    f[0, 3], f[1, 3] = -dy * 0.5 * dt * d_rate_db, dx * 0.5 * dt * d_rate_db
+    f[2, 3] = dt * d_rate_db
+    g = np.zeros((4, 3))
+    g[0, 0], g[0, 1], g[1, 0], g[1, 1] = dt * c, -dt * s, dt * s, dt * c
+    g[0, 2], g[1, 2] = -dy * 0.5 * dt, dx * 0.5 * dt
+    g[2, 2] = dt
+    return np.array([x + dx, y + dy, wrap_angle(th + rate * dt), b]), f, g
 
 
 def _residual(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -251,3 +251,54 @@ def free_space_from_depth(depth: np.ndarray, info: CameraInfo, config: ObstacleC
     return FreeSpace(bearings_rad=bearings, ranges_m=ranges, half_width_rad=0.5 * width, unknown=unknown,
                      points_body=points, robot_radius_m=cfg.robot_radius_m, max_range_m=cfg.max_range_m,
                      min_points=cfg.min_points, blind_m=blind_distance(info))
+
+
+class ObstacleMemory:
+    """Obstacle points seen in the last few seconds, kept in the world frame on a 5 cm grid.
+
+    The camera sees 90 degrees ahead only; an obstacle the robot is passing (beside it, or in the
+    blind zone below the camera's view) is no longer in the depth image but still in the way. The
+    avoidance checks its corridor against these remembered cells as well as the current view.
+    """
+
+    def __init__(self, horizon_s: float = 8.0, cell_m: float = 0.05) -> None:
+        self.horizon_s, self.cell_m = horizon_s, cell_m
+        self._cells: dict[tuple[int, int], float] = {}
+
+    def add(self, t: float, points_body: np.ndarray | None, pose) -> None:
+        if points_body is not None and len(points_body):
+            x, y, th = (float(v) for v in pose)
+            c, s = math.cos(th), math.sin(th)
+            pts = np.asarray(points_body, dtype=np.float64)
+            wx = x + c * pts[:, 0] - s * pts[:, 1]
+            wy = y + s * pts[:, 0] + c * pts[:, 1]
+            cells = np.unique(np.stack([np.floor(wx / self.cell_m), np.floor(wy / self.cell_m)], axis=1)
+                              .astype(np.int64), axis=0)
+            for key in map(tuple, cells.tolist()):
+                self._cells[key] = t
+        old = [k for k, tc in self._cells.items() if t - tc > self.horizon_s]
+        for k in old:
+            del self._cells[k]
+
+    def __len__(self) -> int:
+        return len(self._cells)
+
+    def points_body(self, pose) -> np.ndarray:
+        """Centres of the remembered cells in the current body frame, (N, 2)."""
+        if not self._cells:
+            return np.zeros((0, 2))
+        world = (np.array(list(self._cells), dtype=np.float64) + 0.5) * self.cell_m
+        x, y, th = (float(v) for v in pose)
+        c, s = math.cos(th), math.sin(th)
+        dx, dy = world[:, 0] - x, world[:, 1] - y
+        return np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
+
+
+def corridor_distance(points_body: np.ndarray, width_m: float, min_points: int = 2) -> float:
+    """Distance ahead (from the robot centre) to the ``min_points``-th nearest point inside the corridor
+    |y| <= width / 2, x > 0; inf when the corridor is clear."""
+    if len(points_body) == 0:
+        return math.inf
+    inside = (points_body[:, 0] > 0) & (np.abs(points_body[:, 1]) <= width_m / 2)
+    xs = np.sort(points_body[inside, 0])
+    return float(xs[min_points - 1]) if len(xs) >= min_points else math.inf

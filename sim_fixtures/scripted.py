@@ -46,3 +46,38 @@ class ScriptedDetector:
                 x, y = x + self.rng.normal(0, self.jitter), y + self.rng.normal(0, self.jitter)
             out.append(Detection((float(x), float(y), float(w), float(h)), 0.9, 0, self.label, "scripted"))
         return out
+
+
+class ScriptedTracker:
+    """A tracker whose answers a test sets: the target's true box, except on ticks where ``fail`` says
+    it reports failure or ``jump`` says it slides onto another box (a drifting track)."""
+
+    name = "scripted"
+
+    def __init__(self, detector: ScriptedDetector, fail: Callable[[int], bool] | None = None,
+                 jump: Callable[[int], tuple[float, float, float, float] | None] | None = None) -> None:
+        self.source = detector  # shares the bundle the detector was shown
+        self.fail = fail or (lambda tick: False)
+        self.jump = jump or (lambda tick: None)
+        self.inits = 0
+        self.box = None
+
+    def init(self, frame: np.ndarray, box) -> None:
+        self.inits += 1
+        self.box = tuple(box)
+
+    reinit = init
+
+    def update(self, frame: np.ndarray):
+        b = self.source.bundle
+        if b is None or self.fail(b.tick):
+            return False, None
+        jumped = self.jump(b.tick)
+        if jumped is not None:
+            self.box = jumped
+            return True, jumped
+        for truth in b.truth.boxes.get(self.source.camera, []):
+            if truth.actor == "target" and truth.box is not None:
+                self.box = truth.box
+                return True, truth.box
+        return True, self.box  # nothing to follow: a real tracker would stay where it was

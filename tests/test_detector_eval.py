@@ -222,6 +222,7 @@ def test_table_output(dataset, tmp_path, capsys):
     (["--model", "{model}", "--data", "{ds}", "--threads", "0"], "--threads"),
     (["--model", "{model}", "--data", "{ds}", "--set", "colour=1"], "unknown config key"),
     (["--detector", "thermal_blob", "--data", "{ds}", "--set", "aspect_range=3"], "aspect_range"),
+    (["--detector", "thermal_blob", "--model", "{model}", "--data", "{ds}"], "thermal_blob takes no model"),
 ])
 def test_bad_input_exits_2_without_a_traceback(dataset, tmp_path, capsys, argv, message):
     model = constant_model(tmp_path / "e.onnx", [(PERSON_A, 0, 0.9)])

@@ -418,8 +418,9 @@ def test_thermal_blob_finds_an_upright_person_and_rejects_a_radiator():
     rng = np.random.default_rng(3)
     img = thermal_frame(rng)
     img[150:335, 300:400] = rng.normal(150, 3, (185, 100))  # 100 wide x 185 high: ratio 1.85
-    img[380:440, 40:240] = rng.normal(200, 3, (60, 200))  # a wide radiator: ratio 0.3
-    img[60:300, 520:540] = rng.normal(160, 3, (240, 20))  # a hot pipe: ratio 12
+    img[380:440, 40:240] = rng.normal(155, 3, (60, 200))  # a wide radiator as warm as a person: ratio 0.3
+    img[60:300, 520:540] = rng.normal(160, 3, (240, 20))  # a warm pipe: ratio 12
+    img[20:60, 40:120] = rng.normal(250, 3, (40, 80))  # a hot machine (43 C), too hot for a person
     det = ThermalBlobDetector()
     assert det.aspect_range == PAPER_ASPECT_RANGE == (1.7, 2.0)
     found = det.detect(finish(img))
@@ -428,6 +429,8 @@ def test_thermal_blob_finds_an_upright_person_and_rejects_a_radiator():
     assert box_iou(np.array([found[0].xyxy]), np.array([[300, 150, 400, 335]]))[0, 0] > 0.85
     # a ratio range wide enough for the pipe finds it too
     assert len(ThermalBlobDetector(aspect_range=(1.7, 15.0)).detect(finish(img))) == 2
+    # and without the temperature window and any ratio test the machine and the radiator are in too
+    assert len(ThermalBlobDetector(aspect_range=(0.1, 15.0), temp_range_c=None).detect(finish(img))) == 4
 
 
 def test_thermal_blob_keeps_cool_legs_and_a_floating_head_with_the_body():
@@ -447,22 +450,37 @@ def test_thermal_blob_sees_nothing_in_a_frame_without_heat():
     assert ThermalBlobDetector(aspect_range=(0.1, 20), fill_range=(0, 1)).detect(finish(thermal_frame(rng))) == []
 
 
-def test_thermal_blob_fixed_and_temperature_thresholds():
+def test_thermal_blob_fixed_otsu_and_temperature_thresholds():
     rng = np.random.default_rng(6)
     img = thermal_frame(rng)
-    img[150:335, 300:400] = rng.normal(130, 3, (185, 100))
+    img[150:335, 300:400] = rng.normal(130, 3, (185, 100))  # grey 130: 29.3 C with the simulator's mapping
     frame = finish(img)
-    assert len(ThermalBlobDetector(threshold=110).detect(frame)) == 1
-    assert len(ThermalBlobDetector(threshold=140, hysteresis=False).detect(frame)) == 0
-    det = ThermalBlobDetector(hot_c=27.0)  # (27 - 14) * 255 / 30 = grey 110.5 with the simulator's mapping
+    det = ThermalBlobDetector()  # hot_c 27 C: (27 - 14) * 255 / 30 = grey 110.5
     assert det.threshold == pytest.approx(110.5)
     assert len(det.detect(frame)) == 1
-    # a temperature window: the blob's mean (grey 130, about 29.3 C) is cooler than 33 C
-    assert len(ThermalBlobDetector(temp_range_c=(33.0, 38.0)).detect(frame)) == 0
+    assert len(ThermalBlobDetector(threshold="otsu").detect(frame)) == 1
+    assert len(ThermalBlobDetector(threshold=110).detect(frame)) == 1
+    assert len(ThermalBlobDetector(threshold=140, hysteresis=False).detect(frame)) == 0
+    assert len(ThermalBlobDetector(hot_c=30.0, hysteresis=False).detect(frame)) == 0
+    assert len(ThermalBlobDetector(temp_range_c=(33.0, 38.0)).detect(frame)) == 0  # too cool for that window
+    # another camera's radiometric mapping: the same grey levels are other temperatures
+    assert len(ThermalBlobDetector(thermal_range_c=(0.0, 30.0)).detect(frame)) == 0
     with pytest.raises(DetectorError, match="threshold must be"):
         ThermalBlobDetector(threshold="mean")
     with pytest.raises(DetectorError, match="aspect_range"):
         ThermalBlobDetector(aspect_range=(2.0, 1.0))
+    with pytest.raises(DetectorError, match="ring_center"):
+        ThermalBlobDetector(ring_center=(1.0,))
+
+
+def test_thermal_blob_says_why_it_refused_a_blob():
+    rng = np.random.default_rng(9)
+    img = thermal_frame(rng)
+    img[380:440, 40:240] = rng.normal(150, 3, (60, 200))
+    det = ThermalBlobDetector()
+    (blob,) = det.candidates(finish(img))
+    score, why = det.judge(blob)
+    assert score is None and "outside aspect_range (1.7, 2.0)" in why
 
 
 def test_thermal_blob_on_a_ring_image_measures_along_the_radius():

@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from perception.frames import MarkerPose
-from perception.localisation import Localiser, LocaliserConfig, wrap_angle
+from perception.localisation import Localiser, LocaliserConfig, motion_model, wrap_angle
 from sim_fixtures.builder import build_scenario, human, tracker
 from sim_fixtures.simulator import Simulator
 
@@ -205,3 +205,22 @@ def test_wrap_angle(a):
     w = wrap_angle(a)
     assert -math.pi < w <= math.pi
     assert math.isclose(math.remainder(w - a, 2 * math.pi), 0.0, abs_tol=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.tuples(st.floats(-10, 10), st.floats(-10, 10), st.floats(-3.1, 3.1), st.floats(-0.05, 0.05)),
+       st.floats(-1, 1), st.floats(-1, 1), st.floats(-2, 2), st.floats(0.01, 0.5), st.booleans())
+def test_motion_model_jacobians(state, vx, vy, rate, dt, gyro):
+    s0 = np.array(state)
+    _, f, g = motion_model(s0, vx, vy, rate, dt, gyro)
+
+    def step(s, u):
+        out = motion_model(s, u[0], u[1], u[2], dt, gyro)[0]
+        out[2] = s0[2] + wrap_angle(out[2] - s0[2])  # unwrapped around the start, for differencing
+        return out
+
+    u0, h = np.array([vx, vy, rate]), 1e-6
+    num_f = np.stack([(step(s0 + h * e, u0) - step(s0 - h * e, u0)) / (2 * h) for e in np.eye(4)], axis=1)
+    num_g = np.stack([(step(s0, u0 + h * e) - step(s0, u0 - h * e)) / (2 * h) for e in np.eye(3)], axis=1)
+    np.testing.assert_allclose(f, num_f, atol=1e-6)
+    np.testing.assert_allclose(g, num_g, atol=1e-6)

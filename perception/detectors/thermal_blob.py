@@ -4,34 +4,45 @@
 width ratio, and temperature"; "the human body ratio is used between the values of 1.7 to 2.0."
 The steps:
 
-1. hot regions: pixels above a threshold relative to the frame (Otsu's, but never less than
-   ``min_contrast`` grey levels above the frame's median, so a frame with nothing warm is not
-   split in two), or a fixed grey level, or one derived from a temperature (``hot_c``) through the
-   camera's radiometric mapping ``thermal_range_c`` (grey 0 and 255; the simulator maps 14..44 C);
-   with ``hysteresis`` the threshold only seeds regions, which then grow down to ``median +
-   min_contrast`` so cooler clothing (legs) stays attached to a hot face and torso;
-2. morphology: opening removes speckle noise, closing joins limbs the blur split;
-3. connected components, kept when their area is within ``min_area``..``max_area`` (pixels;
-   a float below 1 is a fraction of the frame), their bounding box height / width lies in
-   ``aspect_range``, their fill (pixels / box area) in ``fill_range`` (a warm wall panel or radiator
-   is a full rectangle, a person is not) and, when ``temp_range_c`` is set, their mean temperature
-   in that window (people are warmer than the room and cooler than a radiator);
-4. score: 0.3 + 0.7 x the mean of a heat term (how far above the threshold the blob's mean is)
-   and a shape term (how close the ratio is to the middle of ``aspect_range``), so every accepted
-   blob scores at least 0.3.
+1. hot regions. ``threshold="temperature"`` (default): pixels warmer than ``hot_c`` (27 C: clothed
+   people show 29 C and more, rooms 16 to 26 C) through the camera's radiometric mapping
+   ``thermal_range_c`` (the temperatures at grey 0 and 255; the simulator's is 14..44 C; set your
+   camera's). ``"otsu"``: relative to the frame, Otsu's threshold but never less than
+   ``min_contrast`` grey levels above the frame's median, so a frame with nothing warm is not split
+   in two (for cameras with automatic gain, where grey levels are not temperatures). A number: a
+   fixed grey level. With ``hysteresis`` the threshold only seeds regions, which then grow into
+   adjacent pixels down to ``median + min_contrast``, so cooler clothing (legs) stays with the body;
+2. morphology: opening (``open_px``) removes speckle noise, closing (``close_px``) joins limbs the
+   blur split; a small blob just above a larger one (a head over the shoulders) joins it
+   (``merge_gap``, a fraction of the larger one's height);
+3. connected components, kept when their area is within ``min_area``..``max_area`` (pixels; below
+   1, a fraction of the frame), their bounding box's height / width lies in ``aspect_range``
+   (default: the paper's 1.7 to 2.0), their fill (pixels / box area) in ``fill_range`` and, when
+   ``temp_range_c`` is set, their mean temperature in that window (people are warmer than the room
+   and cooler than radiators and motors);
+4. score: 0.3 + 0.7 x the mean of a heat term (how far the blob's mean is above the threshold)
+   and a shape term (how close the ratio is to the middle of the range), so every accepted blob
+   scores at least 0.3 and ``conf_threshold`` (default 0) rarely matters.
 
 A blob touching the top or bottom border is cut, so it is held only to the ratio's upper bound;
 one touching the left or right border only to its lower bound.
 
-Omnidirectional ring images: when the frame is a ring (the image corners are black, as the
-simulated O-D camera and most catadioptric cameras deliver; or ``ring=True``), pixels outside
-the ring are left out of the threshold, and a person, who stands radially in the ring, is measured
-along the radius (height) and across it (width) around ``ring_center`` (the image centre unless
-given), with ``ring_aspect_range`` instead of ``aspect_range``: the ring squeezes elevation
-against azimuth by a factor that depends on the radius and the mirror, so the paper's perspective
-ratio does not carry over and the ring range is an empirical one. The returned box is still the
-axis-aligned box of the blob in the ring image. A hot sensor disc in the ring's centre (the paper's
-camera sees itself) is round and fails the ratio test.
+On the synthetic thermal data (runs/datasets/thermal, perspective and ring images) the paper's
+1.7 to 2.0 is narrow: people seen side-on, partly hidden or cut by the frame have box ratios from
+1.3 to 6, and ``aspect_range=(1.3, 6.0)`` (tuned on the train split) finds far more of them at
+about the same precision; the paper's range stays the default because it is the paper's.
+
+Omnidirectional ring images: when the frame is a ring (the four image corners are black, as the
+simulated O-D camera and catadioptric cameras deliver; or ``ring=True``), pixels outside the ring
+(grey <= 2) are left out of the threshold's statistics, and a person, who stands along a radius of
+the ring, is measured along the radius (height) and across it (the arc length: width) around
+``ring_center`` (the image centre unless given), against ``ring_aspect_range`` rather than
+``aspect_range``. The ring squeezes elevation against azimuth by a factor that changes with the
+radius and the mirror, so the paper's perspective ratio does not carry over: the ring range (0.5 to
+6) is an empirical one and the ratio test is weak there; temperature and size do most of the work.
+Heads are not merged in rings. The returned box is the axis-aligned box of the blob in the ring
+image (what ring ground truth uses). A hot sensor disc in the ring's centre (the paper's camera
+sees itself) is round and fails the ratio test.
 """
 
 from __future__ import annotations
@@ -78,29 +89,31 @@ def _pair(name: str, value: Any, lo: float = 0.0) -> tuple[float, float]:
 class ThermalBlobDetector:
     """Hot, person-shaped blobs in a thermal grey image, labelled ``person``."""
 
-    def __init__(self, threshold: str | float = "otsu", hot_c: float | None = None,
+    def __init__(self, threshold: str | float = "temperature", hot_c: float = 27.0,
                  thermal_range_c: Sequence[float] = (14.0, 44.0), min_contrast: float = 12.0,
                  hysteresis: bool = True, open_px: int = 3, close_px: int = 5,
-                 min_area: float = 40, max_area: float = 0.5, merge_gap: float = 0.06,
+                 min_area: float = 40, max_area: float = 0.9, merge_gap: float = 0.06,
                  aspect_range: Sequence[float] = PAPER_ASPECT_RANGE,
                  fill_range: Sequence[float] = (0.2, 1.0),
-                 temp_range_c: Sequence[float] | None = None,
+                 temp_range_c: Sequence[float] | None = (27.5, 37.0),
                  ring: bool | None = None, ring_center: Sequence[float] | None = None,
-                 ring_aspect_range: Sequence[float] = (1.2, 4.0),
+                 ring_aspect_range: Sequence[float] = (0.5, 6.0),
                  conf_threshold: float = 0.0, max_detections: int = 20) -> None:
         if isinstance(threshold, str):
-            if threshold != "otsu":
-                raise DetectorError(f"threshold must be 'otsu' or a grey level 0..255 (got {threshold!r})")
+            if threshold not in ("temperature", "otsu"):
+                raise DetectorError(f"threshold must be 'temperature', 'otsu' or a grey level 0..255 "
+                                    f"(got {threshold!r})")
         elif isinstance(threshold, bool) or not isinstance(threshold, int | float) or not 0 <= threshold <= 255:
-            raise DetectorError(f"threshold must be 'otsu' or a grey level 0..255 (got {threshold!r})")
+            raise DetectorError(f"threshold must be 'temperature', 'otsu' or a grey level 0..255 (got {threshold!r})")
         self.thermal_range_c = _pair("thermal_range_c", thermal_range_c, lo=-300.0)
         if self.thermal_range_c[1] <= self.thermal_range_c[0]:
             raise DetectorError(f"thermal_range_c must have low < high (got {thermal_range_c!r})")
-        if hot_c is not None:
-            if isinstance(hot_c, bool) or not isinstance(hot_c, int | float):
-                raise DetectorError(f"hot_c must be a temperature in C (got {hot_c!r})")
-            threshold = self.grey_of(float(hot_c))
-        self.threshold, self.hot_c = threshold, hot_c
+        if isinstance(hot_c, bool) or not isinstance(hot_c, int | float):
+            raise DetectorError(f"hot_c must be a temperature in C (got {hot_c!r})")
+        self.hot_c = float(hot_c)
+        self.threshold: str | float = self.grey_of(self.hot_c) if threshold == "temperature" else threshold
+        if isinstance(min_contrast, bool) or not isinstance(min_contrast, int | float) or min_contrast < 0:
+            raise DetectorError(f"min_contrast must be grey levels >= 0 (got {min_contrast!r})")
         self.min_contrast = float(min_contrast)
         self.hysteresis = bool(hysteresis)
         for name, v in (("open_px", open_px), ("close_px", close_px)):
@@ -121,12 +134,18 @@ class ThermalBlobDetector:
             raise DetectorError(f"fill_range must lie within [0, 1] (got {fill_range!r})")
         self.temp_range_c = None if temp_range_c is None else _pair("temp_range_c", temp_range_c, lo=-300.0)
         self.ring = ring
-        self.ring_center = None if ring_center is None else tuple(float(v) for v in ring_center)
+        if ring_center is not None and (
+                not isinstance(ring_center, Sequence) or isinstance(ring_center, str) or len(ring_center) != 2
+                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in ring_center)):
+            raise DetectorError(f"ring_center must be (x, y) pixels (got {ring_center!r})")
+        self.ring_center = None if ring_center is None else (float(ring_center[0]), float(ring_center[1]))
         if isinstance(conf_threshold, bool) or not isinstance(conf_threshold, int | float) \
                 or not 0 <= conf_threshold <= 1:
             raise DetectorError(f"conf_threshold must be a number in [0, 1] (got {conf_threshold!r})")
         self.conf_threshold = float(conf_threshold)
-        self.max_detections = int(max_detections)
+        if isinstance(max_detections, bool) or not isinstance(max_detections, int) or max_detections < 1:
+            raise DetectorError(f"max_detections must be a positive integer (got {max_detections!r})")
+        self.max_detections = max_detections
         self.names: tuple[str, ...] = ("person",)
         self.last_timings_ms: dict[str, float] = {"preprocess": 0.0, "inference": 0.0, "postprocess": 0.0}
         self.last_threshold: float | None = None

@@ -15,8 +15,10 @@ Config keys are the fields of the matching ``cv2.Tracker*.Params`` (same names, 
   corrects it this way from a detection or from depth.
 
 OpenCV gives no confidence (``getTrackingScore`` is -1 for all three), which is why
-:mod:`perception.verification` checks the track. Cost at 640x480 (this machine, ~50x65 px box): KCF
-about 1 ms, CSRT about 10 ms, MIL about 25 ms; KCF's grows with the box up to ``max_patch_size``.
+:mod:`perception.verification` checks the track. Cost per update at 640x480 on a 2-core machine busy
+with other work (median): KCF 17 ms for a 70x82 box, 26 ms for 59x268; CSRT 56-65 ms; MIL 62-68 ms.
+Unloaded, the API notes measured KCF 2.4 ms, CSRT 30 ms, MIL 59 ms for 80x120. KCF's cost grows with
+the box up to ``max_patch_size`` (the patch is shrunk beyond it).
 """
 
 from __future__ import annotations
