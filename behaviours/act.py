@@ -258,9 +258,7 @@ class AvoidObstacles(MissionBehaviour):
             return Status.SUCCESS
         radius = free.robot_radius_m
         width = 2.0 * radius + 2 * a.side_margin_m
-        memory = self.ctx.obstacle_memory
-        remembered = math.inf if memory is None else corridor_distance(memory.points_body(self.get(ROBOT_POSE)),
-                                                                         width)
+        remembered = corridor_distance(self._out_of_view(free), width)
         if remembered <= radius + a.danger_m or not free.clear_ahead(width, radius + a.danger_m):
             left, right = free.nearest(0.05, 1.0), free.nearest(-1.0, -0.05)
             self.side = 1.0 if left >= right else -1.0
@@ -279,6 +277,18 @@ class AvoidObstacles(MissionBehaviour):
             return Status.SUCCESS
         self.set("avoid/stage", "clear")
         return Status.SUCCESS
+
+    def _out_of_view(self, free) -> np.ndarray:
+        """Remembered obstacle points the camera cannot see now (beside the robot or below its view); what is in
+        view is judged by the current depth image, so people who walked away leave no trail."""
+        memory = self.ctx.obstacle_memory
+        if memory is None or len(memory) == 0:
+            return np.zeros((0, 2))
+        pts = memory.points_body(self.get(ROBOT_POSE))
+        lo, hi = free.fov_rad
+        bearing = np.arctan2(pts[:, 1], pts[:, 0])
+        hidden = (bearing < lo + 0.05) | (bearing > hi - 0.05) | (np.hypot(pts[:, 0], pts[:, 1]) < free.blind_m)
+        return pts[hidden]
 
     def _escalate(self, wz: float) -> Status:
         a = self.ctx.config.avoid
