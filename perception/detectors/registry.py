@@ -6,11 +6,11 @@ onnxruntime.
 
 from __future__ import annotations
 
-import importlib
 import inspect
 from typing import Any
 
 from perception.detectors.base import Detector, DetectorError
+from perception.plugins import plugin_class, refuse_unknown_keys
 
 DETECTORS: dict[str, str] = {
     "yolo_onnx": "perception.detectors.yolo_onnx:YoloOnnxDetector",
@@ -20,10 +20,7 @@ DETECTORS: dict[str, str] = {
 
 def detector_class(name: str) -> type:
     """The class registered as ``name``; DetectorError listing the known names otherwise."""
-    if name not in DETECTORS:
-        raise DetectorError(f"unknown detector {name!r}; known detectors: {', '.join(sorted(DETECTORS))}")
-    module_name, _, attr = DETECTORS[name].partition(":")
-    return getattr(importlib.import_module(module_name), attr)
+    return plugin_class(DETECTORS, name, "detector", DetectorError)
 
 
 def detector_options(name: str) -> dict[str, Any]:
@@ -37,10 +34,7 @@ def create_detector(name: str, **config: Any) -> Detector:
     """Build the plugin ``name`` from its config; unknown names and unknown or missing keys are refused."""
     cls = detector_class(name)
     options = detector_options(name)
-    unknown = sorted(set(config) - set(options))
-    if unknown:
-        raise DetectorError(f"detector {name!r}: unknown config key(s) {', '.join(unknown)}; "
-                            f"accepted: {', '.join(options)}")
+    refuse_unknown_keys("detector", name, config, options, DetectorError)
     missing = [k for k, d in options.items() if d is inspect.Parameter.empty and k not in config]
     if missing:
         raise DetectorError(f"detector {name!r}: missing required config key(s) {', '.join(missing)}")

@@ -6,9 +6,9 @@ A plugin class takes its config as keyword arguments and says which it accepts t
 
 from __future__ import annotations
 
-import importlib
 from typing import Any
 
+from perception.plugins import plugin_class, refuse_unknown_keys
 from perception.trackers.base import Tracker, TrackerError
 
 TRACKERS: dict[str, str] = {
@@ -22,10 +22,7 @@ DEFAULT_TRACKER = "kcf"
 
 def tracker_class(name: str) -> type:
     """The class registered as ``name``; TrackerError listing the known names otherwise."""
-    if name not in TRACKERS:
-        raise TrackerError(f"unknown tracker {name!r}; known trackers: {', '.join(sorted(TRACKERS))}")
-    module_name, _, attr = TRACKERS[name].partition(":")
-    return getattr(importlib.import_module(module_name), attr)
+    return plugin_class(TRACKERS, name, "tracker", TrackerError)
 
 
 def tracker_options(name: str) -> dict[str, Any]:
@@ -36,8 +33,5 @@ def tracker_options(name: str) -> dict[str, Any]:
 def create_tracker(name: str = DEFAULT_TRACKER, **config: Any) -> Tracker:
     """Build the plugin ``name`` from its config; unknown names and unknown keys are refused by name."""
     cls = tracker_class(name)
-    unknown = sorted(set(config) - set(cls.options()))
-    if unknown:
-        raise TrackerError(f"tracker {name!r}: unknown config key(s) {', '.join(unknown)}; "
-                           f"accepted: {', '.join(sorted(cls.options()))}")
+    refuse_unknown_keys("tracker", name, config, sorted(cls.options()), TrackerError)
     return cls(**config)
