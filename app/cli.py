@@ -55,13 +55,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="fractions for the train, val and test splits (default 0.8,0.1,0.1)")
     ds.add_argument("--quiet", action="store_true", help="no progress bar")
 
-    tr = sub.add_parser("train", help="train the YOLO-style detector and export ONNX (needs the train extra)")
-    try:
-        from models.training.train import add_arguments as add_train_arguments
-    except ImportError:  # torch is not installed: the command explains how to get it
-        tr.add_argument("rest", nargs=argparse.REMAINDER)
-    else:
-        add_train_arguments(tr)
+    # the train command's own parser is built when it runs, so no other command imports torch
+    tr = sub.add_parser("train", add_help=False,
+                        help="train the YOLO-style detector and export ONNX (needs the train extra)")
+    tr.add_argument("train_args", nargs=argparse.REMAINDER)
 
     det = sub.add_parser("detector", help="evaluate detectors")
     det_sub = det.add_subparsers(dest="action", required=True, metavar="ACTION")
@@ -231,16 +228,24 @@ def _dataset(args: argparse.Namespace) -> int:
     return 0
 
 
-def _train(args: argparse.Namespace) -> int:
+def _train(train_args: list[str]) -> int:
     try:
+        from models.training.train import add_arguments
         from models.training.train import main as train_main
     except ImportError as exc:
         print(f"train needs the train extra (PyTorch): pip install -e '.[train]' ({exc})", file=sys.stderr)
         return 2
-    return train_main(args)
+    parser = argparse.ArgumentParser(prog="target-tracker train",
+                                     description="Train the YOLO-style detector on a YOLO-layout dataset and export "
+                                                 "ONNX with its metadata.")
+    add_arguments(parser)
+    return train_main(parser.parse_args(train_args))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["train"]:  # its options belong to the trainer's own parser (see _train)
+        return _train(argv[1:])
     args = _parser().parse_args(argv)
     try:
         if args.command == "scenario":
@@ -255,8 +260,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _tree(args)
         if args.command == "dataset":
             return _dataset(args)
-        if args.command == "train":
-            return _train(args)
         if args.command == "detector":
             from app.detector_eval import run as run_eval
 

@@ -51,7 +51,7 @@ def _inner_slices(box: Box, inner: float, shape: tuple[int, int]) -> tuple[slice
 
 def box_depth(depth: np.ndarray | None, box: Box, inner: float = 0.5, min_valid: int = 15, min_m: float = 0.1,
               max_m: float = 20.0) -> DepthSample | None:
-    """Median z-depth of the valid pixels in the central ``inner`` fraction (per side) of ``box``.
+    """Median z-depth of the nearest surface among the valid pixels in the central ``inner`` part of ``box``.
 
     Only the box's inner part is read (a slice, no full-frame work): its border holds background
     and the depth edges where stereo fails. NaN, inf, zero and depths outside ``[min_m, max_m]``
@@ -68,9 +68,28 @@ def box_depth(depth: np.ndarray | None, box: Box, inner: float = 0.5, min_valid:
     n = int(vals.size)
     if n < max(1, min_valid):
         return None
+    vals = _front_cluster(vals, min_valid)
     med = float(np.median(vals))
     mad = float(np.median(np.abs(vals - med)))
     return DepthSample(med, max(MAD_TO_STD * mad, MIN_DEPTH_STD_M), n, n / patch.size)
+
+
+def _front_cluster(vals: np.ndarray, min_valid: int) -> np.ndarray:
+    """The depths of the nearest surface in the box: a box around a robot or a person also holds the
+    wall far behind it (between a robot's mast and the top of its box, between a person's legs), which
+    would drag a plain median back. Seed on the nearest 30 %, keep what lies within a few spreads of it."""
+    vals = np.sort(vals)
+    near = vals[: max(min_valid, int(0.3 * len(vals)))]
+    seed = float(np.median(near))
+    window = max(0.25, 6.0 * MAD_TO_STD * float(np.median(np.abs(near - seed))))
+    cluster = vals[np.abs(vals - seed) <= window]
+    if len(cluster) < min_valid:
+        return vals
+    # second pass, symmetric about the cluster's own median, so the seed's pull to the near side goes
+    centre = float(np.median(cluster))
+    spread = MAD_TO_STD * float(np.median(np.abs(cluster - centre)))
+    final = vals[np.abs(vals - centre) <= max(0.2, 4.0 * spread)]
+    return final if len(final) >= min_valid else cluster
 
 
 def _require_pinhole(info: CameraInfo) -> None:

@@ -188,8 +188,8 @@ def test_box_depth_robust_to_outliers_and_spread_from_mad():
     mask = rng.random((200, 200)) < 0.3
     depth[mask] = 9.0  # 30 % background leaking through
     s = box_depth(depth, (0, 0, 200, 200), inner=1.0)
-    assert s.depth_m == pytest.approx(3.0 + 0.1 * 0.55, abs=0.03)  # the median shifts only a little
-    assert 0.1 < s.std_m < 0.25
+    assert s.depth_m == pytest.approx(3.0, abs=0.01)  # the background behind the target is left out
+    assert s.std_m == pytest.approx(0.1, rel=0.15)
 
 
 def test_stereo_spread_grows_with_z_squared():
