@@ -34,6 +34,7 @@ class DetectorConfig:
 @dataclass(frozen=True)
 class TrackingConfig:
     tracker: str = "kcf"  # kcf | csrt | mil
+    kcf_grey_features: bool = True  # grey-level features: half the cost of colour names, same IoU measured here
     hamming_max: int = 18  # measured: same target frame to frame 95th pct 11-13, background median 29
     iou_min: float = 0.35  # measured: frame to frame at least 0.68; a jump to another object gives 0
     fail_limit: int = 2  # consecutive failed checks before the track is declared wrong
@@ -64,6 +65,7 @@ class AvoidConfig:
     back_off_s: float = 1.2
     back_off_speed_mps: float = 0.15
     side_margin_m: float = 0.15  # corridor checked ahead: the robot's width plus this on each side
+    map_every: int = 2  # rebuild the free-space map every N frames (3 cm of travel per frame at full speed)
 
 
 @dataclass(frozen=True)

@@ -80,7 +80,7 @@ def build_context(robot: str, camera: CameraInfo, config: MissionConfig, target_
         detector = create_detector(d.plugin, **{k: v for k, v in offered.items() if k in accepted})
     return MissionContext(
         robot=robot, camera=camera, config=config, detector=detector,
-        tracker_factory=tracker_factory or (lambda: create_tracker(t.tracker)),
+        tracker_factory=tracker_factory or (lambda: create_tracker(t.tracker, **_tracker_options(t))),
         verifier=TrackVerifier(VerifierConfig(hamming_max=t.hamming_max, iou_min=t.iou_min, fail_limit=t.fail_limit,
                                               period=t.verify_period)),
         appearance=AppearanceModel(threshold=t.appearance_min),
@@ -89,6 +89,10 @@ def build_context(robot: str, camera: CameraInfo, config: MissionConfig, target_
         obstacle_config=ObstacleConfig(), obstacle_memory=ObstacleMemory(),
         target_class=target_class, target_radius_m=TARGET_RADIUS_M.get(target_class, 0.15),
     )
+
+
+def _tracker_options(t: Any) -> dict[str, Any]:
+    return {"desc_pca": "gray", "compressed_size": 1} if t.tracker == "kcf" and t.kcf_grey_features else {}
 
 
 @dataclass

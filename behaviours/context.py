@@ -30,6 +30,7 @@ TARGET_EVER_SEEN = "target/ever_seen"
 DETECTIONS = "target/detections"  # detections of this tick (list, possibly empty), or None when not run
 VERIFY = "target/verification"  # VerificationResult | None
 TARGET_WORLD = "target/world"  # WorldEstimate of this tick | None
+TARGET_DEPTH = "target/depth"  # DepthSample of the box this tick | None
 TARGET_ESTIMATE = "target/estimate"  # (mean xy, cov) from the target filter, None when too old
 TARGET_LAST_KNOWN = "target/last_known"  # (xy, t) of the last measured position
 FREE_SPACE = "obstacles/free_space"

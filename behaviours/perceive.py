@@ -24,6 +24,7 @@ from behaviours.context import (
     ROBOT_COV,
     ROBOT_POSE,
     TARGET_BOX,
+    TARGET_DEPTH,
     TARGET_ESTIMATE,
     TARGET_EVER_SEEN,
     TARGET_LAST_KNOWN,
@@ -128,13 +129,29 @@ class VerifyTrack(MissionBehaviour):
     READS = (FRAME, TARGET_BOX)
     WRITES = (VERIFY, TARGET_LOCKED, TARGET_BOX)
 
+    def __init__(self, name: str, ctx) -> None:
+        super().__init__(name, ctx)
+        self.looks_wrong = 0  # consecutive ticks whose box does not look like the target
+
     def update(self) -> Status:
         frame, box = self.get(FRAME), self.get(TARGET_BOX)
+        img = frame.images[self.ctx.config.camera]
+        cfg = self.ctx.config.tracking
         with Stopwatch(self.ctx, "verify"):
-            res = self.ctx.verifier.check(frame.images[self.ctx.config.camera], box)
+            res = self.ctx.verifier.check(img, box)
+            # Algorithm 1 compares with the last accepted patch only, so a slow slide onto the background passes
+            # frame by frame; the look learnt at lock time catches it
+            similarity = self.ctx.appearance.similarity(img, box)
+        self.looks_wrong = self.looks_wrong + 1 if similarity < cfg.appearance_min else 0
         self.set(VERIFY, res)
         if res.checked and not res.ok:
             self.ctx.counters.verification_failures += 1
+        if self.looks_wrong >= cfg.fail_limit:
+            self.looks_wrong = 0
+            self.set(TARGET_LOCKED, False)
+            self.set(TARGET_BOX, None)
+            self.feedback_message = f"track wrong: appearance {similarity:.2f} < {cfg.appearance_min}"
+            return Status.FAILURE
         if res.track_wrong:
             self.set(TARGET_LOCKED, False)
             self.set(TARGET_BOX, None)
@@ -170,9 +187,6 @@ class ConfirmLock(MissionBehaviour):
 
     READS = (FRAME, TARGET_BOX, ROBOT_POSE)
     WRITES = (TARGET_BOX, TARGET_SOURCE, DETECTIONS)
-
-    def initialise(self) -> None:
-        pass
 
     def update(self) -> Status:
         cfg = self.ctx.config.tracking
@@ -298,12 +312,12 @@ class EstimateTarget(MissionBehaviour):
     """Depth over the box, Luo eq. 3-5 into the world, then the constant-velocity target filter."""
 
     READS = (FRAME, TARGET_BOX, ROBOT_POSE, ROBOT_COV)
-    WRITES = (TARGET_WORLD, TARGET_ESTIMATE, TARGET_LAST_KNOWN)
+    WRITES = (TARGET_WORLD, TARGET_ESTIMATE, TARGET_LAST_KNOWN, TARGET_DEPTH)
 
     def update(self) -> Status:
         frame, box = self.get(FRAME), self.get(TARGET_BOX)
         tf = self.ctx.target_filter
-        world = None
+        world = sample = None
         with Stopwatch(self.ctx, "estimate"):
             if box is not None and frame.depth is not None:
                 sample = box_depth(frame.depth, box)
@@ -313,6 +327,7 @@ class EstimateTarget(MissionBehaviour):
                     if tf.update(frame.t, world.xy, world.cov):
                         self.set(TARGET_LAST_KNOWN, (np.array(world.xy, dtype=float), frame.t))
         self.set(TARGET_WORLD, world)
+        self.set(TARGET_DEPTH, sample)
         est = None
         if tf.estimate() is not None and tf.time_since_update(frame.t) <= self.ctx.config.recovery.coast_s:
             est = tf.predict(frame.t)
@@ -324,7 +339,7 @@ class EstimateTarget(MissionBehaviour):
 class MapObstacles(MissionBehaviour):
     """Free space by bearing from the depth image, with the floor and the target itself removed."""
 
-    READS = (FRAME, TARGET_BOX, ROBOT_POSE)
+    READS = (FRAME, TARGET_BOX, ROBOT_POSE, TARGET_DEPTH)
     WRITES = (FREE_SPACE,)
 
     def update(self) -> Status:
@@ -332,16 +347,17 @@ class MapObstacles(MissionBehaviour):
         if frame.depth is None:
             self.set(FREE_SPACE, None)
             return Status.SUCCESS
+        if frame.tick % self.ctx.config.avoid.map_every and self.get(FREE_SPACE) is not None:
+            return Status.SUCCESS  # obstacles move little in one frame: keep the last map
         with Stopwatch(self.ctx, "obstacles"):
             depth = frame.depth
-            if box is not None:  # the target is no obstacle, but whatever stands in front of it is
-                sample = box_depth(depth, box)
-                if sample is not None:
-                    depth = depth.copy()
-                    x0, y0 = max(int(box[0]), 0), max(int(box[1]), 0)
-                    region = depth[y0:int(box[1] + box[3]) + 1, x0:int(box[0] + box[2]) + 1]
-                    with np.errstate(invalid="ignore"):
-                        region[region > sample.depth_m - 0.35] = np.nan
+            sample = self.get(TARGET_DEPTH)
+            if box is not None and sample is not None:  # the target is no obstacle; what stands before it is
+                depth = depth.copy()
+                x0, y0 = max(int(box[0]), 0), max(int(box[1]), 0)
+                region = depth[y0:int(box[1] + box[3]) + 1, x0:int(box[0] + box[2]) + 1]
+                with np.errstate(invalid="ignore"):
+                    region[region > sample.depth_m - 0.35] = np.nan
             free = free_space_from_depth(depth, self.ctx.camera, self.ctx.obstacle_config)
             if self.ctx.obstacle_memory is not None:
                 self.ctx.obstacle_memory.add(frame.t, free.points_body, self.get(ROBOT_POSE))

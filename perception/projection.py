@@ -78,8 +78,8 @@ def _front_cluster(vals: np.ndarray, min_valid: int) -> np.ndarray:
     """The depths of the nearest surface in the box: a box around a robot or a person also holds the
     wall far behind it (between a robot's mast and the top of its box, between a person's legs), which
     would drag a plain median back. Seed on the nearest 30 %, keep what lies within a few spreads of it."""
-    vals = np.sort(vals)
-    near = vals[: max(min_valid, int(0.3 * len(vals)))]
+    k = min(len(vals), max(min_valid, int(0.3 * len(vals))))
+    near = np.partition(vals, k - 1)[:k] if k < len(vals) else vals
     seed = float(np.median(near))
     window = max(0.25, 6.0 * MAD_TO_STD * float(np.median(np.abs(near - seed))))
     cluster = vals[np.abs(vals - seed) <= window]
