@@ -20,15 +20,11 @@ from perception.verification import (
     phash,
 )
 from sim_fixtures.builder import box, build_scenario, human, robot_target, tracker
-from sim_fixtures.simulator import run_stream
+from tests.sim_frames import left_frames
 
 
 def _frames(sc, n):
-    out = []
-    for bundles in run_stream(sc, max_ticks=n):
-        b = bundles["tracker"]
-        out.append((b.images["left"], {t.actor: t for t in b.truth.boxes["left"]}))
-    return out
+    return left_frames(sc, n)
 
 
 @pytest.fixture(scope="module")

@@ -13,6 +13,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from perception.images import checked_image
+
 
 class DetectorError(ValueError):
     """A detector cannot start (bad model, bad config) or was given an input it cannot use."""
@@ -58,14 +60,4 @@ def check_frame(image: object, who: str = "detector") -> np.ndarray:
 
     An HxWx1 array is taken as grey and returned as HxW.
     """
-    if not isinstance(image, np.ndarray):
-        raise DetectorError(f"{who}: expected a numpy uint8 image (HxW grey or HxWx3 BGR), got {type(image).__name__}")
-    if image.dtype != np.uint8:
-        raise DetectorError(f"{who}: expected a uint8 image, got dtype {image.dtype} (convert or scale it to 0..255)")
-    if image.ndim == 3 and image.shape[2] == 1:
-        image = image[:, :, 0]
-    if not (image.ndim == 2 or (image.ndim == 3 and image.shape[2] == 3)):
-        raise DetectorError(f"{who}: expected an HxW grey or HxWx3 BGR image, got shape {tuple(image.shape)}")
-    if image.shape[0] < 1 or image.shape[1] < 1:
-        raise DetectorError(f"{who}: empty image of shape {tuple(image.shape)}")
-    return image
+    return checked_image(image, who, DetectorError)

@@ -16,6 +16,7 @@ import cv2
 import numpy as np
 
 from perception.frames import Box
+from perception.images import checked_image
 
 
 class TrackerError(ValueError):
@@ -38,20 +39,9 @@ def check_frame(frame: object, who: str = "tracker") -> np.ndarray:
 
     Anything else (not an array, not uint8, wrong shape, empty) is a TrackerError.
     """
-    if not isinstance(frame, np.ndarray):
-        raise TrackerError(f"{who}: frame must be a numpy array, got {type(frame).__name__}")
-    if frame.dtype != np.uint8:
-        raise TrackerError(f"{who}: frame must be uint8 (8-bit BGR or grey), got {frame.dtype}")
-    if frame.ndim == 3 and frame.shape[2] == 1:
-        frame = frame[:, :, 0]
+    frame = checked_image(frame, who, TrackerError)
     if frame.ndim == 2:
-        if frame.size == 0:
-            raise TrackerError(f"{who}: frame is empty, shape {frame.shape}")
         return cv2.cvtColor(np.ascontiguousarray(frame), cv2.COLOR_GRAY2BGR)
-    if frame.ndim != 3 or frame.shape[2] != 3:
-        raise TrackerError(f"{who}: frame must be HxW (grey) or HxWx3 (BGR), got shape {frame.shape}")
-    if frame.shape[0] == 0 or frame.shape[1] == 0:
-        raise TrackerError(f"{who}: frame is empty, shape {frame.shape}")
     return np.ascontiguousarray(frame)
 
 
