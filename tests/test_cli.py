@@ -71,3 +71,27 @@ def test_python_dash_m_app_is_the_same_command() -> None:
     res = subprocess.run([sys.executable, "-m", "app", "scenario", "list"], capture_output=True, text=True,
                          cwd=Path(__file__).parents[1], check=False)
     assert res.returncode == 0 and "tmf_two_robots" in res.stdout
+
+
+def test_run_replays_a_recorded_fixture_stream(tmp_path, capsys) -> None:
+    rec, report = tmp_path / "rec", tmp_path / "report.json"
+    assert main(["sim", "square", "--max-ticks", "20", "--record", str(rec), "--quiet"]) == 0
+    assert main(["run", str(rec), "--quiet", "--report", str(report), "--trace", str(tmp_path / "t.jsonl")]) == 0
+    out = json.loads(report.read_text())
+    assert out["ticks"] == 20 and out["estimate_coverage"] > 0.8 and out["rmse_m"] < 0.15
+    assert len((tmp_path / "t.jsonl").read_text().splitlines()) == 20
+
+
+def test_run_refuses_a_bad_config_before_anything_starts(tmp_path, capsys) -> None:
+    cfg = tmp_path / "mission.toml"
+    cfg.write_text("[follow]\nstandof_m = 2\n")
+    assert main(["run", "square", "--config", str(cfg), "--trace", str(tmp_path / "t.jsonl")]) == 2
+    assert "follow.standof_m: unknown key (did you mean 'standoff_m'?)" in capsys.readouterr().err
+    assert not (tmp_path / "t.jsonl").exists()
+
+
+def test_tree_prints_the_mission_tree(capsys) -> None:
+    assert main(["tree", "--format", "ascii"]) == 0
+    out = capsys.readouterr().out
+    for node in ("Mission", "VerifyTrack", "ConfirmLock", "GoToLastKnown", "Search", "AvoidObstacles"):
+        assert node in out
