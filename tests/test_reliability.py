@@ -1,0 +1,110 @@
+"""Reliability weights under occlusion (perception.reliability; TMF eq. 6, Fig. 7)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from perception.reliability import ReliabilityWeights
+
+
+def test_equal_counts_give_equal_weights():
+    rw = ReliabilityWeights()
+    for _ in range(20):
+        assert rw.update(12, 12) == (0.5, 0.5)
+
+
+def test_no_features_anywhere_gives_equal_weights():
+    rw = ReliabilityWeights(window=3)
+    assert rw.weights == (0.5, 0.5)
+    assert rw.update(0, 0) == (0.5, 0.5)
+    rw.update(5, 0)
+    for _ in range(3):
+        w = rw.update(0, 0)
+    assert w == (0.5, 0.5)  # the 5 has left the window
+
+
+def test_stereo_occlusion_raises_od_weight_over_the_window_and_recovers():
+    window = 10
+    rw = ReliabilityWeights(window)
+    for _ in range(30):
+        w_od, w_s = rw.update(20, 20)
+    assert w_od == pytest.approx(0.5)
+    occluded = [rw.update(20, 4)[0] for _ in range(25)]  # an obstacle hides the target from the stereo pair
+    assert all(b >= a for a, b in zip(occluded, occluded[1:], strict=False))
+    assert occluded[0] > 0.5
+    assert occluded[window - 2] < 20 / 24  # still partly remembering the unoccluded ticks
+    assert occluded[window - 1] == pytest.approx(20 / 24)  # one full window of occlusion
+    assert all(w == pytest.approx(20 / 24) for w in occluded[window - 1:])
+    recovered = [rw.update(20, 20) for _ in range(15)]
+    w_ods = [w[0] for w in recovered]
+    assert all(b <= a for a, b in zip(w_ods, w_ods[1:], strict=False))
+    assert w_ods[window - 2] > 0.5
+    assert recovered[window - 1] == pytest.approx((0.5, 0.5))
+    assert all(w_od + w_s == pytest.approx(1.0) for w_od, w_s in recovered)
+
+
+def test_full_stereo_loss_gives_all_weight_to_od():
+    rw = ReliabilityWeights(window=4)
+    for _ in range(4):
+        w = rw.update(7, 0)
+    assert w == (1.0, 0.0)
+    assert np.allclose(rw.weighted([1.0, 2.0], [5.0, 6.0]), [1.0, 2.0])
+
+
+@settings(max_examples=100, deadline=None)
+@given(window=st.integers(1, 20),
+       counts=st.lists(st.tuples(st.integers(0, 50), st.integers(0, 50)), min_size=1, max_size=60))
+def test_window_length_matches_brute_force_eq6(window, counts):
+    rw = ReliabilityWeights(window)
+    for i, (n_od, n_s) in enumerate(counts):
+        w_od, w_s = rw.update(n_od, n_s)
+        recent = counts[max(0, i + 1 - window): i + 1]
+        s_od = sum(c[0] for c in recent)
+        total = s_od + sum(c[1] for c in recent)
+        expected = 0.5 if total == 0 else s_od / total
+        assert w_od == pytest.approx(expected, abs=1e-12)
+        assert w_s == pytest.approx(1.0 - expected, abs=1e-12)
+        assert len(rw) == min(i + 1, window)
+
+
+def test_weighted_combines_with_current_weights():
+    rw = ReliabilityWeights(window=5)
+    assert np.allclose(rw.weighted([0.0, 0.0], [2.0, 4.0]), [1.0, 2.0])  # 0.5/0.5 before any counts
+    rw.update(3, 1)  # w_OD = 0.75
+    out = rw.weighted(np.array([4.0, 0.0]), (0.0, 8.0))
+    assert np.allclose(out, [3.0, 2.0])
+    assert np.allclose(rw.weighted(None, [1.0, 1.0]), [1.0, 1.0])
+    assert np.allclose(rw.weighted([2.0, 3.0], None), [2.0, 3.0])
+    with pytest.raises(ValueError):
+        rw.weighted(None, None)
+    with pytest.raises(ValueError):
+        rw.weighted([1.0, 2.0], [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError):
+        rw.weighted([np.nan, 2.0], [1.0, 2.0])
+
+
+def test_reset_forgets_history():
+    rw = ReliabilityWeights(window=5)
+    rw.update(9, 1)
+    rw.reset()
+    assert len(rw) == 0 and rw.weights == (0.5, 0.5)
+
+
+def test_bad_input_is_refused():
+    rw = ReliabilityWeights(window=3)
+    with pytest.raises(ValueError, match="n_od"):
+        rw.update(-1, 3)
+    with pytest.raises(ValueError, match="n_stereo"):
+        rw.update(3, -2)
+    with pytest.raises(ValueError, match="integer"):
+        rw.update(1.5, 2)
+    with pytest.raises(ValueError):
+        rw.update(True, 2)
+    assert len(rw) == 0  # refused updates leave no trace
+    assert rw.update(np.int64(2), np.int32(2)) == (0.5, 0.5)
+    for bad in (0, -3, 2.5):
+        with pytest.raises(ValueError, match="window"):
+            ReliabilityWeights(bad)
