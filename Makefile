@@ -38,6 +38,7 @@ test-quick: install-test
 bench: install-test
 	$(BIN)/python -m bench.bench_render --json runs/bench/render.json
 	$(BIN)/python -m bench.bench_loop --json runs/bench/loop.json
+	$(BIN)/python -m bench.bench_fusion --json runs/bench/fusion.json
 	$(BIN)/target-tracker detector eval --model models/rgb_detector.onnx --data runs/datasets/rgb_test --threads 1
 	$(BIN)/target-tracker detector eval --model models/thermal_detector.onnx --data runs/datasets/thermal_test --threads 1
 	$(BIN)/target-tracker detector eval --detector thermal_blob --data runs/datasets/thermal_test
