@@ -15,9 +15,10 @@ $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
 	touch $@
 
-# the tests include the training pipeline's, so the test environment has the train extra (CPU torch)
+# the tests include the training pipeline's and the zenoh transport's: the test environment has the train (CPU
+# torch) and fleet (eclipse-zenoh) extras
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test,train]"
+	$(BIN)/python -m pip install --quiet -e ".[test,train,fleet]"
 	touch $@ $(VENV)/.installed
 
 install: $(VENV)/.installed
