@@ -67,6 +67,13 @@ def _parser() -> argparse.ArgumentParser:
 
     add_eval_arguments(ev)
 
+    exp = sub.add_parser("experiment", help="reproduce a paper's experiment in simulation")
+    exp_sub = exp.add_subparsers(dest="action", required=True, metavar="EXPERIMENT")
+    tmf = exp_sub.add_parser("tmf", help="TMF Tables IV, V and VII: stereo IR, O-D fusion, average, MAP, occlusion")
+    from app.experiment_tmf import add_arguments as add_tmf_arguments
+
+    add_tmf_arguments(tmf)
+
     rec = sub.add_parser("recording", help="inspect and verify recorded fixture streams")
     rec_sub = rec.add_subparsers(dest="action", required=True, metavar="ACTION")
     info = rec_sub.add_parser("info", help="summarise a recording without decoding images")
@@ -258,6 +265,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run(args)
         if args.command == "tree":
             return _tree(args)
+        if args.command == "experiment":
+            from app.experiment_tmf import run as run_tmf
+
+            return run_tmf(args)
         if args.command == "dataset":
             return _dataset(args)
         if args.command == "detector":
