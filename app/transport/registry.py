@@ -3,11 +3,10 @@
 
 from __future__ import annotations
 
-import inspect
 from typing import Any
 
 from app.transport import Transport, TransportError
-from perception.plugins import plugin_class, refuse_unknown_keys
+from perception.plugins import build_plugin, plugin_class, signature_options
 
 DEFAULT_TRANSPORT = "inprocess"
 
@@ -24,16 +23,9 @@ def transport_class(name: str) -> type:
 
 def transport_options(name: str) -> dict[str, Any]:
     """Config keys ``name`` accepts, with their defaults (``inspect.Parameter.empty`` when required)."""
-    params = inspect.signature(transport_class(name)).parameters
-    return {k: p.default for k, p in params.items() if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+    return signature_options(transport_class(name))
 
 
 def create_transport(name: str = DEFAULT_TRANSPORT, **config: Any) -> Transport:
     """Build the transport ``name``; unknown names and unknown or missing keys are refused by name."""
-    cls = transport_class(name)
-    options = transport_options(name)
-    refuse_unknown_keys("transport", name, config, options, TransportError)
-    missing = [k for k, d in options.items() if d is inspect.Parameter.empty and k not in config]
-    if missing:
-        raise TransportError(f"transport {name!r}: missing required config key(s) {', '.join(missing)}")
-    return cls(**config)
+    return build_plugin(transport_class(name), "transport", name, config, TransportError)

@@ -6,11 +6,10 @@ onnxruntime.
 
 from __future__ import annotations
 
-import inspect
 from typing import Any
 
 from perception.detectors.base import Detector, DetectorError
-from perception.plugins import plugin_class, refuse_unknown_keys
+from perception.plugins import build_plugin, plugin_class, signature_options
 
 DETECTORS: dict[str, str] = {
     "yolo_onnx": "perception.detectors.yolo_onnx:YoloOnnxDetector",
@@ -25,17 +24,9 @@ def detector_class(name: str) -> type:
 
 def detector_options(name: str) -> dict[str, Any]:
     """Config keys ``name`` accepts, with their defaults (``inspect.Parameter.empty`` when required)."""
-    params = inspect.signature(detector_class(name)).parameters
-    return {k: p.default for k, p in params.items()
-            if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+    return signature_options(detector_class(name))
 
 
 def create_detector(name: str, **config: Any) -> Detector:
     """Build the plugin ``name`` from its config; unknown names and unknown or missing keys are refused."""
-    cls = detector_class(name)
-    options = detector_options(name)
-    refuse_unknown_keys("detector", name, config, options, DetectorError)
-    missing = [k for k, d in options.items() if d is inspect.Parameter.empty and k not in config]
-    if missing:
-        raise DetectorError(f"detector {name!r}: missing required config key(s) {', '.join(missing)}")
-    return cls(**config)
+    return build_plugin(detector_class(name), "detector", name, config, DetectorError)
