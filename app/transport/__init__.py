@@ -126,3 +126,30 @@ class Inbox:
             self.stats.received += 1
             out.append(msg)
         return out
+
+
+class InboxTransport:
+    """What every transport built on an :class:`Inbox` shares: draining, waiting, and closing as a context.
+
+    Subclasses set ``self._inbox`` and ``self._closed`` and implement ``publish``, ``peers_alive`` and ``close``.
+    """
+
+    _inbox: Inbox
+    _closed: bool
+
+    def poll(self) -> list[EstimateMessage]:
+        return [] if self._closed else self._inbox.drain()
+
+    def wait(self, timeout: float) -> bool:
+        """Block until something is waiting for :meth:`poll` (or ``timeout`` s); not part of the protocol.
+        Prefer it to a busy :meth:`poll` loop, which starves the receiving thread of the GIL."""
+        return False if self._closed else self._inbox.wait(timeout)
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -11,7 +11,7 @@ import threading
 import time
 from collections.abc import Callable
 
-from app.transport import DEFAULT_QUEUE_LEN, Inbox, TransportError, TransportStats
+from app.transport import DEFAULT_QUEUE_LEN, Inbox, InboxTransport, TransportError, TransportStats
 from app.transport.messages import (
     DEFAULT_MAX_AGE_S,
     DEFAULT_MAX_BYTES,
@@ -66,7 +66,7 @@ class InProcessBus:
             return set(self._inboxes)
 
 
-class InProcessTransport:
+class InProcessTransport(InboxTransport):
     """One robot's end of an :class:`InProcessBus`. ``clock`` gives the time used for liveness and for
     stale/future checks (default ``time.time``; pass the simulator's clock in simulation)."""
 
@@ -95,14 +95,6 @@ class InProcessTransport:
         self.bus.deliver(self.robot, msg.encode(), self.clock())
         self.stats.sent += 1
 
-    def poll(self) -> list[EstimateMessage]:
-        return [] if self._closed else self._inbox.drain()
-
-    def wait(self, timeout: float) -> bool:
-        """Block until something is waiting for :meth:`poll` (or ``timeout`` s); not part of the protocol.
-        Prefer it to a busy :meth:`poll` loop, which starves the receiving thread of the GIL."""
-        return False if self._closed else self._inbox.wait(timeout)
-
     def peers_alive(self, now: float | None = None) -> set[str]:
         now = self.clock() if now is None else now
         return {r for r, t in self.bus.last_seen().items() if r != self.robot and now - t <= self.lease_s}
@@ -112,8 +104,3 @@ class InProcessTransport:
             self._closed = True
             self.bus.detach(self.robot)
 
-    def __enter__(self) -> InProcessTransport:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

@@ -24,7 +24,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from app.transport import DEFAULT_QUEUE_LEN, Inbox, TransportError, TransportStats
+from app.transport import DEFAULT_QUEUE_LEN, Inbox, InboxTransport, TransportError, TransportStats
 from app.transport.messages import (
     DEFAULT_MAX_AGE_S,
     DEFAULT_MAX_BYTES,
@@ -93,7 +93,7 @@ def _merge(into: dict[str, Any], extra: dict[str, Any]) -> None:
             into[k] = v
 
 
-class ZenohTransport:
+class ZenohTransport(InboxTransport):
     """One robot's zenoh peer session. Options as in :func:`build_zenoh_config`, plus ``clock`` (for the
     stale/future checks), the message limits, ``queue_len`` and ``zenoh_config`` (extra raw zenoh settings
     merged over the generated ones)."""
@@ -174,14 +174,6 @@ class ZenohTransport:
         """Put raw bytes on this robot's key (fault injection for tests; not part of :class:`Transport`)."""
         self._publisher.put(bytes(data))
 
-    def poll(self) -> list[EstimateMessage]:
-        return [] if self._closed else self._inbox.drain()
-
-    def wait(self, timeout: float) -> bool:
-        """Block until something is waiting for :meth:`poll` (or ``timeout`` s); not part of the protocol.
-        Prefer it to a busy :meth:`poll` loop, which starves the receiving thread of the GIL."""
-        return False if self._closed else self._inbox.wait(timeout)
-
     def peers_alive(self, now: float | None = None) -> set[str]:
         """Peers whose liveliness token is up (``now`` is accepted for the protocol; zenoh's lease decides)."""
         with self._alive_lock:
@@ -198,8 +190,3 @@ class ZenohTransport:
         with contextlib.suppress(Exception):
             self._session.close()
 
-    def __enter__(self) -> ZenohTransport:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
