@@ -28,7 +28,9 @@ install-test: $(VENV)/.installed-test
 # under runs/.
 run: install
 	@mkdir -p $(RUN_DIR)
-	$(BIN)/target-tracker run $(SCENARIO) --headless --trace $(RUN_DIR)/trace.jsonl --report $(RUN_DIR)/report.json
+	$(BIN)/target-tracker run $(SCENARIO) --headless --trace $(RUN_DIR)/trace.jsonl --report $(RUN_DIR)/report.json \
+		--record $(RUN_DIR)/run.rrd
+	$(BIN)/target-tracker plot $(RUN_DIR)/trace.jsonl --out $(RUN_DIR)/run.png --scenario $(SCENARIO)
 
 test: install-test
 	$(BIN)/python -m pytest -q
@@ -40,6 +42,9 @@ bench: install-test
 	$(BIN)/python -m bench.bench_render --json runs/bench/render.json
 	$(BIN)/python -m bench.bench_loop --json runs/bench/loop.json
 	$(BIN)/python -m bench.bench_fusion --json runs/bench/fusion.json
+	$(BIN)/python -m bench.bench_mapping --json runs/bench/mapping.json
+	$(BIN)/python -m bench.bench_recording --json runs/bench/recording.json
+	$(BIN)/python -m bench.bench_zenoh --json runs/bench/zenoh.json
 	$(BIN)/target-tracker detector eval --model models/rgb_detector.onnx --data runs/datasets/rgb_test --threads 1
 	$(BIN)/target-tracker detector eval --model models/thermal_detector.onnx --data runs/datasets/thermal_test --threads 1
 	$(BIN)/target-tracker detector eval --detector thermal_blob --data runs/datasets/thermal_test

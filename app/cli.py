@@ -32,11 +32,26 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--trace", type=Path, metavar="FILE.jsonl", help="one JSON line per robot per tick")
     run.add_argument("--report", type=Path, metavar="FILE.json")
     run.add_argument("--realtime", action="store_true", help="tick at the configured rate instead of flat out")
+    run.add_argument("--robot", action="append", metavar="NAME",
+                     help="run only this robot's tree (repeatable): one robot per process with --transport zenoh")
+    run.add_argument("--transport", choices=("inprocess", "zenoh"),
+                     help="fleet transport (default: the config's fleet.transport; zenoh implies --realtime)")
+    run.add_argument("--listen", action="append", metavar="ENDPOINT", help="zenoh: listen on, e.g. tcp/0.0.0.0:7447")
+    run.add_argument("--peer", action="append", metavar="ENDPOINT", help="zenoh: a peer's endpoint (repeatable)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    from app.record_options import add_arguments as add_record_arguments
 
-    tree = sub.add_parser("tree", help="print the mission tree as configured")
-    tree.add_argument("--format", choices=("unicode", "ascii", "dot"), default="unicode")
-    tree.add_argument("--config", type=Path, metavar="FILE")
+    add_record_arguments(run)
+
+    tree = sub.add_parser("tree", help="show the mission tree as configured: text, graphviz dot, svg or png")
+    from app.tree_command import add_arguments as add_tree_arguments
+
+    add_tree_arguments(tree)
+    from app.plot_command import add_arguments as add_plot_arguments
+    from app.replay_command import add_arguments as add_replay_arguments
+
+    add_replay_arguments(sub.add_parser("replay", help="tell a run from its trace, tick by tick (--tree: the tree)"))
+    add_plot_arguments(sub.add_parser("plot", help="draw a run from its trace: top view, error and mode over time"))
 
     sc = sub.add_parser("scenario", help="list and validate scenario files")
     sc_sub = sc.add_subparsers(dest="action", required=True, metavar="ACTION")
@@ -73,6 +88,14 @@ def _parser() -> argparse.ArgumentParser:
     from app.experiment_tmf import add_arguments as add_tmf_arguments
 
     add_tmf_arguments(tmf)
+
+    from app.map_command import add_arguments as add_map_arguments
+
+    add_map_arguments(sub.add_parser("map", help="drive a mapping robot through a scenario and write its rich 2-D map"))
+    from app.calibrate_command import add_arguments as add_calibrate_arguments
+
+    add_calibrate_arguments(sub.add_parser("calibrate", help="thermal camera (intrinsics, stereo, omni) and "
+                                                             "camera-to-laser calibration from heated-board views"))
 
     rec = sub.add_parser("recording", help="inspect and verify recorded fixture streams")
     rec_sub = rec.add_subparsers(dest="action", required=True, metavar="ACTION")
@@ -158,6 +181,8 @@ def _recording(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     from app.config import ConfigError, load_mission_config
     from app.mission import run_mission
+    from app.record_options import RecorderError, observers
+    from app.transport import TransportError
     from perception.detectors.base import DetectorError
     from sim_fixtures.recording import RecordingError, open_stream
 
@@ -173,49 +198,64 @@ def _run(args: argparse.Namespace) -> int:
         else:
             scenario = load_scenario(args.scenario)
         config = load_mission_config(args.config, scenario.mission)
+        transport_factory = _fleet_transport(args, config)
         out = run_mission(scenario, config, max_ticks=args.max_ticks, trace=args.trace, report=args.report,
-                          progress=not args.quiet, realtime=args.realtime, source=source, cameras=cameras)
-    except (ConfigError, DetectorError, RecordingError) as exc:
+                          progress=not args.quiet, realtime=args.realtime or transport_factory is not None,
+                          source=source, cameras=cameras, robots=args.robot, transport_factory=transport_factory,
+                          observers=observers(args))
+    except (ConfigError, DetectorError, RecordingError, TransportError, RecorderError) as exc:
         for line in getattr(exc, "problems", [str(exc)]):
             print(f"{getattr(exc, 'source', 'error')}: {line}" if hasattr(exc, "problems") else line,
                   file=sys.stderr)
         return 2
-    rmse = out["rmse_m"]
-    print(f"{out['scenario']}: {out['ticks']} ticks, RMSE {'n/a' if rmse is None else f'{rmse:.3f} m'} "
-          f"(paper: about 0.1 m), estimate on {100 * out['estimate_coverage']:.1f}% of ticks, "
-          f"{out['reacquisitions']} reacquisitions {out['reacquisition_delays_s']}, {out['collisions']} collisions, "
-          f"loop {out['loop_hz']:.0f} Hz")
-    for path in (args.trace, args.report):
+    _print_run(out)
+    for path in (args.trace, args.report, args.record):
         if path:
             print(f"  wrote {path}")
     return 0
 
 
+def _print_run(out: dict) -> None:
+    robots = out["robots"]
+    for name, r in robots.items():
+        rmse = r["rmse_m"]
+        who = out["scenario"] if len(robots) == 1 else f"{out['scenario']} / {name}"
+        print(f"{who}: {r['ticks']} ticks, RMSE {'n/a' if rmse is None else f'{rmse:.3f} m'} "
+              f"(paper: about 0.1 m), estimate on {100 * r['estimate_coverage']:.1f}% of ticks, "
+              f"{r['reacquisitions']} reacquisitions {r['reacquisition_delays_s']}, {r['collisions']} collisions, "
+              f"loop {r['loop_hz']:.0f} Hz")
+        fleet = r.get("fleet")
+        if fleet:
+            nees, f_rmse = fleet["nees"], fleet["rmse_m"]
+            honesty = "n/a" if nees is None else (f"{nees['mean']:.2f} (95% band {nees['band95'][0]:.2f}-"
+                                                  f"{nees['band95'][1]:.2f} for an honest covariance)")
+            print(f"  fleet: fused RMSE {'n/a' if f_rmse is None else f'{f_rmse:.3f} m'} on "
+                  f"{100 * fleet['coverage']:.0f}% of ticks, NEES {honesty}, following the fleet "
+                  f"{fleet['following_fleet_s']:.1f} s, assignment {fleet['final_assignment']}")
+
+
+def _fleet_transport(args: argparse.Namespace, config):
+    """``run_mission``'s transport factory for ``--transport zenoh`` (None: the default in-process bus)."""
+    from app.transport.registry import create_transport
+
+    fc = config.fleet
+    name = args.transport or fc.transport
+    if name != "zenoh":
+        return None
+    listen, connect = tuple(args.listen or fc.listen), tuple(args.peer or fc.connect)
+
+    def factory(robot: str, clock):
+        tls = {k: getattr(fc, k) or None for k in ("tls_root_ca", "tls_cert", "tls_key")}
+        return create_transport("zenoh", robot=robot, listen=listen, connect=connect, lease_s=fc.lease_s,
+                                **{k: v for k, v in tls.items() if v})
+
+    return factory
+
+
 def _tree(args: argparse.Namespace) -> int:
-    import py_trees
+    from app.tree_command import run as run_tree  # text, dot, svg and png views of the tree
 
-    from app.config import load_mission_config
-    from app.mission import build_context, make_robot_run
-    from perception.cameras import PinholeCamera
-
-    config = load_mission_config(args.config)
-    camera = PinholeCamera.from_hfov(640, 480, 90.0).info(config.camera, (0.05, 0.03, 0.4), 0.0, "rgb", True)
-
-    class _NoDetector:  # printing the tree needs no model
-        names = ("person", "robot")
-
-        def detect(self, image):
-            return []
-
-    run = make_robot_run(build_context("robot", camera, config, "person", (0.0, 0.0, 0.0), _NoDetector()))
-    root = run.tree.root
-    if args.format == "dot":
-        print(py_trees.display.dot_tree(root).to_string())
-    elif args.format == "ascii":
-        print(py_trees.display.ascii_tree(root))
-    else:
-        print(py_trees.display.unicode_tree(root))
-    return 0
+    return run_tree(args)
 
 
 def _dataset(args: argparse.Namespace) -> int:
@@ -265,10 +305,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run(args)
         if args.command == "tree":
             return _tree(args)
+        if args.command in ("replay", "plot"):
+            from app import plot_command, replay_command
+
+            return (replay_command if args.command == "replay" else plot_command).run(args)
         if args.command == "experiment":
             from app.experiment_tmf import run as run_tmf
 
             return run_tmf(args)
+        if args.command == "map":
+            from app.map_command import run as run_map
+
+            return run_map(args)
+        if args.command == "calibrate":
+            from app.calibrate_command import run as run_calibrate
+
+            return run_calibrate(args)
         if args.command == "dataset":
             return _dataset(args)
         if args.command == "detector":

@@ -85,6 +85,40 @@ class WatchdogConfig:
 
 
 @dataclass(frozen=True)
+class RangingConfig:
+    source: str = "depth_image"  # how the target's range is measured: see perception.ranging.registry
+    right_camera: str = "ir_right"  # thermal_stereo: the pair's right camera
+    pixel_sigma_px: float = 2.0  # box-centre noise, for the covariance (and the bearing's, for rays)
+
+
+@dataclass(frozen=True)
+class MapConfig:
+    enabled: bool = True  # keep an occupancy grid and an objects layer (depth free space and any laser)
+    resolution_m: float = 0.1
+    size_m: float = 30.0  # square, centred on the start pose
+    search_clearance_m: float = 1.0  # Search turns first to the side whose sweep is not blocked this near
+
+
+@dataclass(frozen=True)
+class FleetConfig:
+    enabled: bool = True  # share estimates when the mission runs several robots or a transport is named
+    transport: str = "inprocess"  # inprocess | zenoh (see app.transport.registry)
+    fusion: str = "map"  # map (product of Gaussians, TMF eq. 10-12) | ci (covariance intersection)
+    max_age_s: float = 0.5  # peers' estimates older than this are not fused
+    lease_s: float = 1.0  # a robot silent this long drops out of the fusion and the assignment
+    bearing_sigma_deg: float = 1.0  # angular noise of a bearing ray, for the triangulation's covariance
+    max_gap_m: float = 0.3  # rays whose closest points are further apart are not triangulated
+    gate_m: float = 12.0  # assignment: robots further than this from a target are not sent to it
+    switch_penalty_m: float = 0.5  # assignment: a new robot must be this much closer to take a target over
+    follow_fleet: bool = True  # a robot that does not see the target goes where the fleet says it is
+    listen: tuple[str, ...] = ()  # zenoh: endpoints to listen on, e.g. "tcp/0.0.0.0:7447" or "tls/..."
+    connect: tuple[str, ...] = ()  # zenoh: peers' endpoints
+    tls_root_ca: str = ""  # zenoh TLS (with mutual authentication): the CA, this robot's certificate and key
+    tls_cert: str = ""
+    tls_key: str = ""
+
+
+@dataclass(frozen=True)
 class MissionConfig:
     camera: str = "left"
     rate_hz: float = 15.0  # live tick rate; simulation runs as fast as it can
@@ -94,6 +128,18 @@ class MissionConfig:
     avoid: AvoidConfig = field(default_factory=AvoidConfig)
     recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
+    ranging: RangingConfig = field(default_factory=RangingConfig)
+    fleet: FleetConfig = field(default_factory=FleetConfig)
+    map: MapConfig = field(default_factory=MapConfig)
+    # a calibration file from `target-tracker calibrate` (intrinsics, omni or stereo): its intrinsics replace
+    # the tracking camera's (and, for a stereo file, ranging.right_camera's); the mounts stay the rig's
+    calibration: str = ""
+    # per-robot overrides: [robots.<name>] tables over everything above, e.g. another camera or ranging source
+    robots: dict[str, MissionConfig] = field(default_factory=dict)
+
+    def for_robot(self, name: str) -> MissionConfig:
+        """This robot's settings: its ``[robots.<name>]`` table over the shared ones."""
+        return self.robots.get(name, self)
 
 
 def _type_ok(value: Any, annotation: Any) -> bool:
@@ -142,34 +188,84 @@ def _build(cls: type, raw: dict[str, Any], path: str, out: list[str]) -> Any:
         return cls()
 
 
+def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
 def mission_config(raw: dict[str, Any] | None, source: str = "config") -> MissionConfig:
     """Defaults overridden by ``raw``; every problem reported at once."""
     problems: list[str] = []
     if raw is not None and not isinstance(raw, dict):
         raise ConfigError([f"mission settings must be a table, got {type(raw).__name__}"], source)
-    cfg = _build(MissionConfig, raw or {}, "", problems)
+    raw = dict(raw or {})
+    per_robot = raw.pop("robots", {})
+    if not isinstance(per_robot, dict) or not all(isinstance(v, dict) for v in per_robot.values()):
+        problems.append("robots: expected a table of [robots.<name>] tables")
+        per_robot = {}
+    cfg = _checked(raw, "", problems)
+    robots = {}
+    for name, over in per_robot.items():
+        if "robots" in over:
+            problems.append(f"robots.{name}.robots: per-robot tables do not nest")
+            continue
+        robots[name] = _checked(_merge(raw, over), f"robots.{name}.", problems)
+    if problems:
+        raise ConfigError(problems, source)
+    return dataclasses.replace(cfg, robots=robots)
+
+
+def _checked(raw: dict[str, Any], where: str, problems: list[str]) -> MissionConfig:
+    """Build one config; check across keys only when each key on its own was fine."""
+    own: list[str] = []
+    cfg = _build(MissionConfig, raw, where, own)
+    if not own:
+        _check(cfg, where, own)
+    problems.extend(p for p in own if p not in problems)  # a shared key's problem is reported once
+    return cfg
+
+
+def _check(cfg: MissionConfig, where: str, problems: list[str]) -> None:
+    """Checks across keys (each key's type and sign are checked while building)."""
+    from app.transport.registry import TRANSPORTS
+    from perception.ranging.registry import RANGING_SOURCES
+
+    found: list[str] = []
     if not problems:
         f, t = cfg.follow, cfg.tracking
         if f.min_distance_m >= f.standoff_m:
-            problems.append(f"follow.min_distance_m ({f.min_distance_m}) must be below follow.standoff_m "
-                            f"({f.standoff_m})")
+            found.append(f"follow.min_distance_m ({f.min_distance_m}) must be below follow.standoff_m "
+                         f"({f.standoff_m})")
         if t.tracker not in ("kcf", "csrt", "mil"):
-            problems.append(f"tracking.tracker: unknown tracker {t.tracker!r} (known: kcf, csrt, mil)")
+            found.append(f"tracking.tracker: unknown tracker {t.tracker!r} (known: kcf, csrt, mil)")
         if t.confirm_every < 1 or t.verify_period < 1 or t.fail_limit < 1:
-            problems.append("tracking.confirm_every, verify_period and fail_limit must be at least 1")
+            found.append("tracking.confirm_every, verify_period and fail_limit must be at least 1")
         if cfg.rate_hz <= 0:
-            problems.append("rate_hz: must be > 0")
-    if problems:
-        raise ConfigError(problems, source)
-    return cfg
+            found.append("rate_hz: must be > 0")
+        if cfg.ranging.source not in RANGING_SOURCES:
+            found.append(f"ranging.source: unknown source {cfg.ranging.source!r} "
+                         f"(known: {', '.join(sorted(RANGING_SOURCES))})")
+        if cfg.fleet.transport not in TRANSPORTS:
+            found.append(f"fleet.transport: unknown transport {cfg.fleet.transport!r} "
+                         f"(known: {', '.join(sorted(TRANSPORTS))})")
+        if cfg.fleet.fusion not in ("map", "ci"):
+            found.append(f"fleet.fusion: must be 'map' or 'ci', not {cfg.fleet.fusion!r}")
+        m = cfg.map
+        if m.enabled and not (0 < m.resolution_m < m.size_m and (m.size_m / m.resolution_m) ** 2 <= 16e6):
+            found.append(f"map: resolution_m ({m.resolution_m}) and size_m ({m.size_m}) must give 1 to 16 million "
+                         "cells")
+        if cfg.fleet.lease_s <= 0 or cfg.fleet.max_age_s <= 0:
+            found.append("fleet.lease_s and fleet.max_age_s must be > 0")
+    problems.extend(f"{where}{p}" for p in found)
 
 
 def load_mission_config(path: str | Path | None, scenario_mission: dict[str, Any] | None = None) -> MissionConfig:
     """A config file (if given) layered over the scenario's ``[mission]`` table over the defaults."""
     merged: dict[str, Any] = {}
     for layer in (scenario_mission or {}, _read(path) if path else {}):
-        for k, v in layer.items():
-            merged[k] = {**merged.get(k, {}), **v} if isinstance(v, dict) and isinstance(merged.get(k), dict) else v
+        merged = _merge(merged, layer)
     return mission_config(merged, str(path) if path else "scenario [mission]")
 
 

@@ -312,7 +312,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
                         help="confidence threshold for precision and recall (default 0.25; AP uses every score)")
     parser.add_argument("--threads", type=int, default=1, metavar="N", help="onnxruntime intra-op threads (default 1)")
     parser.add_argument("--detector", default="yolo_onnx", metavar="NAME",
-                        help="detector plugin: yolo_onnx (default) or thermal_blob")
+                        help="detector plugin: yolo_onnx (default), thermal_blob or cascade (--model: its XML)")
     parser.add_argument("--set", dest="options", action="append", type=_option, default=[], metavar="KEY=VALUE",
                         help="detector config, repeatable, e.g. --set aspect_range=(1.7,2.5) --set iou_threshold=0.5")
     return parser

@@ -4,29 +4,44 @@
 
 Scenario ``tmf_two_robots``: robot ``stereo_ir`` carries a thermal stereo pair (``ir_left``,
 ``ir_right``), robot ``omni_ir`` an omnidirectional thermal camera (``omni``). A person stands at
-1701, 1300 and 762 mm from the stereo cameras, then walks behind a partition.
+1701, 1300 and 762 mm from the stereo cameras, then stands and walks where a thin pole hides about half of
+the person from ``ir_right`` only (``ir_left`` and the ring camera still see the person).
 
 Per tick, with the committed thermal YOLO model (``yolo_onnx``, ``models/thermal_detector.onnx``)
 on ``ir_left``, ``ir_right`` and the ring image:
 
 1. **stereo IR**: :func:`perception.stereo_thermal.locate_person` on the ``ir_left`` detection box;
 2. **O-D + perspective fusion**: the O-D ray through the person's centre in the ring-image box and the
-   ``ir_left`` ray through the person's centre in its box (the centre of the warm, Otsu pixels in the
-   detection box, see :func:`person_centre`: the ring box's own centre is up to ~4 degrees off the person's
-   azimuth, 100 mm at 1.5 m; ``CENTRE_METHOD = "box"`` restores the plain box centres),
+   ``ir_left`` ray through the person's centre in its box (see :func:`person_centre`: in ``ir_left`` the centre
+   of the warm, Otsu pixels; in the ring image the middle of the legs' azimuths, :func:`_ring_centre`. The
+   ring box's own centre is up to ~4 degrees off the person's azimuth, 100 mm at 1.5 m, and the warm pixels'
+   median azimuth 0.6 degrees, 16-20 mm of O-D fusion error; ``CENTRE_METHOD = "box"`` restores the plain box
+   centres),
    both by :func:`perception.triangulation.pixel_ray`, intersected by
    :func:`perception.triangulation.triangulate`. The paper's distance is planar, and the
    two box centres are not the same body point (the left box is cut by the image top at close range,
    the ring box centre is some height on the body), so both rays are first projected onto the ground
    plane (direction z set to 0, origin at z = 0): their 2-D intersection is the estimate;
 3. **average** of the two positions;
-4. **MAP**: :class:`perception.fusion.MapFuser` (``mode="map"``, average prior) over the two (with
-   ``--od-right``, when ``ir_right`` also detects the person, a third source: the O-D ray with the
-   ``ir_right`` ray; off by default, its error is correlated with the O-D fusion's). Each
-   source's variance is learnt online by the fuser's ``SensorAccuracy`` from its residual against the
-   fused result (never from ground truth); its own covariance is a first-order propagation of an
-   assumed pixel noise (disparity for stereo, box-centre noise for the rays), see ``_stereo_cov`` and
-   ``_ray_cov``.
+4. **MAP**: :class:`perception.fusion.MapFuser` (``mode="map"``, average prior, ``blend=0``) over the two
+   (with ``--od-right``, when ``ir_right`` also detects the person, a third source: the O-D ray with the
+   ``ir_right`` ray; off by default, its error is correlated with the O-D fusion's). Each source's own
+   covariance is a first-order propagation of its measurement noise (``_stereo_cov``: disparity noise and
+   the inlier depths' spread in depth, the standard error of the median feature column laterally;
+   ``_ray_cov``: ``RAY_SIGMA_PX`` on both image axes of both pixels), scaled per source and principal axis
+   by :class:`perception.fusion.CovarianceScale`, learnt online by maximum likelihood from each source's
+   residual against the fusion of the others (never from ground truth). The residual-learnt variances
+   of ``SensorAccuracy`` are not used (``blend=0``): with two sources they only see the sum of the two
+   variances and drift to an equal split, which made MAP 13.6 mm at close range where stereo alone is
+   2.9 mm. Two things made the close-range MAP lose before: that split, and ``_ray_cov`` perturbing only
+   u, which for the ring camera (person left or right of the image centre) is the radial direction, so
+   the O-D fusion claimed 6 mm where its error is 20 mm.
+
+   Close range cannot be won on the distance error by any convex blend: stereo and the O-D fusion both
+   come out short in depth (-2.9 and -8.4 mm; the O-D bias is perspective: the legs' silhouette, the
+   least deep part of the body, is still 0.3 degrees off the person's bearing from the ring camera; the
+   whole silhouette's middle was 0.6 degrees off, -19.7 mm), so the best blend is stereo alone. In 2-D
+   position (``map_pos_mm``) MAP beats both there.
 
 Occlusion (Table V): the reliability weights of :class:`perception.reliability.ReliabilityWeights`
 (TMF eq. 6) from per-tick feature counts: ``n_stereo = StereoResult.n_inliers`` (0 when stereo gives
@@ -42,7 +57,8 @@ mm are measured from it), truth from ``bundle.truth.actors['target']``.
 
 Phases: a static range is a tick where the person stands still (true speed < 0.05 m/s) within +-50 mm
 of 762 (close), 1300 (medium) or 1701 mm (long). The occlusion phase is every later tick (after the
-last static pause) where the ``ir_left`` truth box shows less than 90 % of the person, or stereo fails,
+last static pause) where the ``ir_left`` or ``ir_right`` truth box shows less than 90 % of the person, or
+stereo fails,
 while the O-D camera still sees the person (ring truth visible fraction >= 0.3) and at least one of
 stereo / O-D fusion gives an estimate.
 """
@@ -59,8 +75,9 @@ from typing import Any
 import cv2
 import numpy as np
 
+from perception.cameras import camera_from_info
 from perception.detectors.registry import create_detector
-from perception.fusion import MapFuser, SensorAccuracy, SensorEstimate
+from perception.fusion import CovarianceScale, MapFuser, SensorAccuracy, SensorEstimate, nees
 from perception.reliability import ReliabilityWeights
 from perception.stereo_thermal import StereoConfig, locate_person
 from perception.triangulation import Ray, pixel_ray, triangulate
@@ -74,14 +91,20 @@ OCCLUSION_VISIBLE = 0.9
 OD_SEES_VISIBLE = 0.3
 MIN_SCORE = 0.5  # detections below this are ignored (the ring image shows the other robot at ~0.3)
 STEREO_DISPARITY_SIGMA_PX = 0.5
-RAY_SIGMA_PX = 2.0  # box-centre noise for the ray estimates
+STEREO_LATERAL_FLOOR_PX = 2.0  # least column noise of the stereo position (it also gets the median's standard error)
+RAY_SIGMA_PX = 2.0  # person-centre noise for the ray estimates, on each image axis of both cameras
 RELIABILITY_WINDOW = 15
 CENTRE_METHOD = "warm"  # "warm": heat-signature centre in the detection box; "box": the box centre
 # MAP may also fuse the O-D ray x ir_right ray when ir_right detects the person. Off by default: it shares the O-D
 # ray with the O-D fusion, so its error is correlated with it, while MapFuser assumes independent sensors (with it
 # the O-D side is double-counted: close 17.5 mm, long 9.2 mm MAP instead of 13.6 / 5.0 mm on the full run).
 USE_OD_RIGHT = False
-MAP_BLEND = 0.5  # MapFuser blend (its default): learnt variance share, the rest each estimate's own covariance
+# MapFuser blend 0: with two sources the residual-learnt variances (SensorAccuracy) cannot tell which one is wrong and
+# drift to an equal split (blend 0.5 gave 13.6 mm at close range, where stereo alone is 2.9 mm). Each source's own
+# covariance, scaled by CovarianceScale (learnt by maximum likelihood from the leave-one-out residuals), decides.
+MAP_BLEND = 0.0
+SCALE_RATE = 0.05  # CovarianceScale step (a time constant of about 20 ticks, as SensorAccuracy's alpha here)
+SCALE_SHRINK = 0.01  # pull back towards the claimed covariances (about 100 ticks)
 
 # Paper numbers, copied from the text of 000_47c1b75c9cf496a4.txt.
 PAPER: dict[str, Any] = {
@@ -146,24 +169,74 @@ def _warm_pixels(image, box) -> tuple[np.ndarray, np.ndarray] | None:
 def person_centre(image, box, info) -> tuple[float, float]:
     """The person's centre inside a detection box: its heat signature's centre, the box centre as a fallback.
 
-    Perspective image: the centroid of the warm pixels. Ring (omni) image: the person is a radial
-    wedge, so the axis-aligned box's centre is off its azimuth (by up to ~4 degrees here); the warm
-    pixels' median azimuth about the image centre, at their median radius, is used instead.
+    Perspective image: the centroid of the warm pixels. Ring (omni) image: see :func:`_ring_centre`.
     """
     if CENTRE_METHOD == "box":
         return _centre(box)
+    if info.model == "omni":
+        c = _ring_centre(image, box, info)
+        return _centre(box) if c is None else c
     px = _warm_pixels(image, box)
     if px is None:
         return _centre(box)
     xs, ys = px
-    if info.model != "omni":
-        return float(xs.mean()), float(ys.mean())
+    return float(xs.mean()), float(ys.mean())
+
+
+def _ring_centre(image, box, info) -> tuple[float, float] | None:
+    """The bearing of a person's vertical axis in the ring image: the middle of the legs' azimuth range.
+
+    The axis-aligned box's centre is off the person's azimuth (the person is a radial wedge: up to ~4 degrees
+    here), and so, less, is the warm pixels' median azimuth: it is the angular middle of the silhouette, and a
+    body seen in perspective is not centred in it. The nearer end of a body that is deep along the line of
+    sight subtends more angle than the farther end, which moves the silhouette's middle by about
+    ``-w d / D^2`` (``w``, ``d``: half-width across and half-depth along the ray of the body's footprint,
+    ``D`` its range): for the torso, 0.22 x 0.38 m, seen from 1.5 m at 18 degrees off its long axis, 0.6 degrees
+    (15 mm across, and the same again in the O-D fusion's distance). The legs' footprint is smaller, so their
+    silhouette's middle is off by less (0.2-0.3 degrees). They are found as what hangs from the torso: the warm
+    pixels below the camera's horizon (a level ray: below the camera's height) reached from the horizon inwards
+    without a break, per azimuth within the azimuth range of the warm part above the horizon; the azimuths whose
+    unbroken run is at least half the longest are the legs. That leaves out warm things below or beside the
+    person (a robot's wheels, a radiator) that the Otsu mask joins to the legs.
+    Falls back to the warm pixels' median azimuth when there is no part above or below the horizon. The radius
+    is the warm pixels' median radius, as before (the planar experiment uses only the azimuth).
+    """
+    h, w = image.shape[:2]
+    x0, y0 = max(int(math.floor(box[0])), 0), max(int(math.floor(box[1])), 0)
+    x1, y1 = min(int(math.ceil(box[0] + box[2])), w), min(int(math.ceil(box[1] + box[3])), h)
+    if x1 - x0 < 3 or y1 - y0 < 3:
+        return None
+    _, hot = cv2.threshold(image[y0:y1, x0:x1], 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(hot, connectivity=8)
+    if n < 2:
+        return None
+    mask = np.zeros((h, w), np.uint8)  # the largest warm component: the person, not the other warm things
+    mask[y0:y1, x0:x1][labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))] = 255
+    ys, xs = np.nonzero(mask)
     dx, dy = xs - info.cx, ys - info.cy
-    ang = np.arctan2(dy, dx)
+    rad = np.hypot(dx, dy)
+    r_med = float(np.median(rad))
     ref = math.atan2(float(dy.mean()), float(dx.mean()))
-    a = ref + float(np.median(np.angle(np.exp(1j * (ang - ref)))))
-    rad = float(np.median(np.hypot(dx, dy)))
-    return info.cx + rad * math.cos(a), info.cy + rad * math.sin(a)
+    rel = np.angle(np.exp(1j * (np.arctan2(dy, dx) - ref)))  # azimuths about ref, no wrap-around
+    azimuth = ref + float(np.median(rel))  # the fallback
+    # the horizon: the image radius of a level ray (the omni optical z axis is the vertical mirror axis)
+    uv, _ = camera_from_info(info).project(np.array([[1.0, 0.0, 0.0]]))
+    r_h = float(np.hypot(uv[0, 0] - info.cx, uv[0, 1] - info.cy))
+    up = rad >= r_h
+    if up.sum() >= 10 and (~up).sum() >= 10:
+        lo, hi = np.percentile(rel[up], 1.0), np.percentile(rel[up], 99.0)
+        step = 0.25 / r_h  # a quarter pixel of arc at the horizon
+        az = ref + np.arange(lo, hi + step, step)
+        radii = r_h - 0.5 - np.arange(int(r_h - rad.min()) + 1)  # one-pixel steps inwards from the horizon
+        mx = (info.cx + radii[None, :] * np.cos(az)[:, None]).astype(np.float32)
+        my = (info.cy + radii[None, :] * np.sin(az)[:, None]).astype(np.float32)
+        polar = cv2.remap(mask, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0) > 127
+        polar = cv2.morphologyEx(polar.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((1, 3), np.uint8))
+        run = np.cumprod(polar, axis=1).sum(axis=1)  # warm samples from the horizon inwards without a break
+        if run.max() >= 3:
+            legs = az[run >= 0.5 * run.max()]
+            azimuth = 0.5 * (float(legs.min()) + float(legs.max()))
+    return info.cx + r_med * math.cos(azimuth), info.cy + r_med * math.sin(azimuth)
 
 
 def _intersect(u1, v1, info1, pose1, u2, v2, info2, pose2) -> np.ndarray | None:
@@ -179,12 +252,15 @@ def _intersect(u1, v1, info1, pose1, u2, v2, info2, pose2) -> np.ndarray | None:
 
 
 def _ray_cov(u1, v1, info1, pose1, u2, v2, info2, pose2, xy) -> np.ndarray | None:
-    """First-order covariance of the planar intersection for RAY_SIGMA_PX of noise on each u."""
+    """First-order covariance of the planar intersection for RAY_SIGMA_PX of noise on u and on v of both pixels.
+
+    Both axes matter: in the ring image the bearing runs along the circle, which is v where the person is left
+    or right of the image centre (u there only changes the elevation, which the ground-plane projection drops).
+    """
     cols = []
     h = 1.0
-    for k in range(2):
-        du1, du2 = (h, 0.0) if k == 0 else (0.0, h)
-        p = _intersect(u1 + du1, v1, info1, pose1, u2 + du2, v2, info2, pose2)
+    for d in np.eye(4) * h:
+        p = _intersect(u1 + d[0], v1 + d[1], info1, pose1, u2 + d[2], v2 + d[3], info2, pose2)
         if p is None:
             return None
         cols.append((p - xy) / h)
@@ -192,13 +268,22 @@ def _ray_cov(u1, v1, info1, pose1, u2, v2, info2, pose2, xy) -> np.ndarray | Non
     return j @ j.T * RAY_SIGMA_PX**2 + np.eye(2) * 1e-6
 
 
-def _stereo_cov(res, info, pose) -> np.ndarray:
+def _stereo_cov(res, info, pose, baseline_m: float = 0.2) -> np.ndarray:
+    """Depth: disparity noise and the inlier depths' spread; lateral: the standard error of the median feature column.
+
+    The position's column is the median of the inlier features' columns, which sit anywhere on the person: its
+    standard error (1.2533 x robust spread / sqrt(n)) is tens of millimetres, not the 2 px of a single column.
+    """
     z = float(res.depth_m)
     n = max(res.n_inliers, 1)
     s_depth = math.hypot(
-        z * z / (info.fx * 0.2) * STEREO_DISPARITY_SIGMA_PX, (res.depth_spread_m or 0.0) / math.sqrt(n)
+        z * z / (info.fx * baseline_m) * STEREO_DISPARITY_SIGMA_PX, (res.depth_spread_m or 0.0) / math.sqrt(n)
     )
-    s_lat = z / info.fx * 2.0
+    cols = np.asarray(res.points_left, float).reshape(-1, 2)[np.asarray(res.inliers, bool), 0]
+    se_px = 0.0
+    if len(cols):
+        se_px = 1.2533 * 1.4826 * float(np.median(np.abs(cols - np.median(cols)))) / math.sqrt(len(cols))
+    s_lat = z / info.fx * math.hypot(STEREO_LATERAL_FLOOR_PX, se_px)
     th = float(pose[2]) + float(info.yaw_rad)
     r = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
     return r @ np.diag([s_depth**2 + 1e-6, s_lat**2 + 1e-6]) @ r.T
@@ -260,7 +345,11 @@ def run_experiment(max_ticks: int | None = None, progress: bool = True, od_right
     det = create_detector("yolo_onnx", model_path=MODEL_PATH, threads=1)
     cfg = StereoConfig()
     fuser = MapFuser(
-        mode="map", prior="average", accuracy=SensorAccuracy(alpha=0.05, initial=0.01, floor=1e-6), blend=MAP_BLEND
+        mode="map",
+        prior="average",
+        accuracy=SensorAccuracy(alpha=0.05, initial=0.01, floor=1e-6),
+        blend=MAP_BLEND,
+        scale=CovarianceScale(rate=SCALE_RATE, shrink=SCALE_SHRINK),
     )
     rel = ReliabilityWeights(window=RELIABILITY_WINDOW)
 
@@ -293,7 +382,7 @@ def run_experiment(max_ticks: int | None = None, progress: bool = True, od_right
             if res.valid:
                 stereo_ok = True
                 est["stereo"] = _world_of_body(pose_s, res.point_body)
-                covs["stereo"] = _stereo_cov(res, i_left, pose_s)
+                covs["stereo"] = _stereo_cov(res, i_left, pose_s, baseline)
         n_od = 0
         if d_omni is not None:
             n_od = _od_features(bo.images["omni"], d_omni.box, cfg)
@@ -319,6 +408,7 @@ def run_experiment(max_ticks: int | None = None, progress: bool = True, od_right
             "true_d_mm": true_d * 1e3,
             "speed": tgt.speed,
             "vis_left": _truth_vis(bs.truth, "ir_left"),
+            "vis_right": _truth_vis(bs.truth, "ir_right"),
             "vis_omni": _truth_vis(bo.truth, "omni"),
             "stereo_ok": stereo_ok,
             "n_od": n_od,
@@ -332,12 +422,15 @@ def run_experiment(max_ticks: int | None = None, progress: bool = True, od_right
             fused = fuser.fuse([SensorEstimate(s, "thermal", est[s], covs[s], bs.t) for s in sources])
             if fused is not None:
                 est["map"] = np.asarray(fused.xy, float)
+                covs["map"] = np.asarray(fused.cov, float)
                 row["map_weights"] = fused.weights
         if "stereo" in est or "od_fusion" in est:
             est["weighted"] = rel.weighted(est.get("od_fusion"), est.get("stereo"))
         for name, p in est.items():
             row[f"{name}_err_mm"] = abs(float(np.linalg.norm(p - cam_xy)) - true_d) * 1e3
             row[f"{name}_pos_mm"] = float(np.linalg.norm(p - true_xy)) * 1e3
+            if name in covs:  # scoring only: the claimed (or fused) covariance against the truth
+                row[f"{name}_nees"] = nees(p - true_xy, covs[name])
 
         rng = None
         if tgt.speed < STATIC_SPEED_MPS:
@@ -351,7 +444,7 @@ def run_experiment(max_ticks: int | None = None, progress: bool = True, od_right
             rng is None
             and last_static_tick >= 0
             and any(r["range"] == "close" for r in rows + [row])
-            and (row["vis_left"] < OCCLUSION_VISIBLE or not stereo_ok)
+            and (min(row["vis_left"], row["vis_right"]) < OCCLUSION_VISIBLE or not stereo_ok)
             and row["vis_omni"] >= OD_SEES_VISIBLE
             and ("stereo" in est or "od_fusion" in est)
         )
@@ -378,6 +471,8 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
         for m in ("stereo", "od_fusion", "average", "map"):
             entry[f"{m}_mm"] = _stat(both, f"{m}_err_mm")
             entry[f"{m}_pos_mm"] = _stat(both, f"{m}_pos_mm")
+            if m != "average":
+                entry[f"{m}_nees"] = _stat(both, f"{m}_nees")
         entry["n_stereo_only"] = sum(1 for r in sel if "stereo_err_mm" in r)
         entry["n_od_fusion_only"] = sum(1 for r in sel if "od_fusion_err_mm" in r)
         entry["map_uses_od_right"] = sum(1 for r in both if "od_right" in r.get("map_weights", {}))
@@ -429,9 +524,12 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
             "range means over ticks where both stereo and O-D fusion give an estimate (n); occlusion means over each "
             "method's own ticks (n_*), 'both' on the common ticks",
             "O-D fusion: rays projected to the ground plane before triangulate()",
-            "MAP: MapFuser(map, average prior, blend 0.5), variances learnt online from residuals to the fused "
-            "result (never ground truth)" + ("; third source O-D ray x ir_right ray" if use_od_right else ""),
-            "ray centres: warm-pixel (heat signature) centre inside each detection box",
+            "MAP: MapFuser(map, average prior, blend 0), each source's own covariance scaled by CovarianceScale, "
+            "learnt online from leave-one-out residuals (never ground truth)"
+            + ("; third source O-D ray x ir_right ray" if use_od_right else ""),
+            "*_nees: mean NEES of the claimed (MAP: fused) covariance against the truth; 2 when honest",
+            "ray centres: warm-pixel (heat signature) centre inside each detection box; ring image: the middle of "
+            "the legs' azimuths (the warm pixels below the camera's horizon that hang from the torso)",
             "n_od: min-eigenvalue features (goodFeaturesToTrack, warm mask) in the ring-image detection box",
         ],
     }

@@ -10,25 +10,32 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import py_trees
 from tqdm import tqdm
 
-from app.config import MissionConfig
+from app.config import ConfigError, MissionConfig
+from app.fleet_link import FleetLink
+from app.transport.inprocess import InProcessBus, InProcessTransport
+from app.tree_log import TreeStatusLog
 from behaviours.context import (
     CLOCK,
     CMD_VELOCITY,
     DETECTIONS,
+    FLEET_ASSIGNMENT,
+    FLEET_ESTIMATE,
+    FLEET_PEERS,
     FRAME,
     MODE,
     ROBOT_POSE,
     TARGET_BOX,
     TARGET_ESTIMATE,
+    TARGET_RAY,
     TARGET_SOURCE,
     TARGET_STATUS,
     VERIFY,
@@ -36,9 +43,12 @@ from behaviours.context import (
 )
 from behaviours.tree import build_mission_tree
 from perception.detectors.registry import create_detector, detector_options
+from perception.fleet_fusion import FleetFusion
 from perception.frames import CameraInfo, FrameBundle
+from perception.fusion import mean_nees, nees_bounds
 from perception.localisation import Localiser, LocaliserConfig
 from perception.obstacles import ObstacleConfig, ObstacleMemory
+from perception.ranging.registry import create_ranging, ranging_options
 from perception.target_filter import TargetFilter, TargetFilterConfig
 from perception.trackers.registry import create_tracker
 from perception.verification import AppearanceModel, TrackVerifier, VerifierConfig
@@ -46,6 +56,18 @@ from sim_fixtures.scenario import Scenario
 from sim_fixtures.simulator import Simulator
 
 TARGET_RADIUS_M = {"robot": 0.19, "person": 0.13}
+
+
+class MissionObserver(Protocol):
+    """Something that watches a mission run (the rerun recorder): it never changes what the robots do."""
+
+    def start(self, scenario: Scenario, runs: dict[str, RobotRun], cameras: dict[str, dict[str, CameraInfo]]
+              ) -> None: ...
+
+    def tick(self, lines: dict[str, dict[str, Any]], bundles: dict[str, FrameBundle], runs: dict[str, RobotRun]
+             ) -> None: ...
+
+    def close(self, report: dict[str, Any]) -> None: ...
 
 
 class RateKeeper:
@@ -70,12 +92,16 @@ class RateKeeper:
 
 def build_context(robot: str, camera: CameraInfo, config: MissionConfig, target_class: str,
                   start_pose: tuple[float, float, float], detector: Any = None,
-                  tracker_factory: Callable[[], Any] | None = None) -> MissionContext:
-    """Every component of one robot, built before the first tick (a missing model fails here)."""
+                  tracker_factory: Callable[[], Any] | None = None,
+                  cameras: dict[str, CameraInfo] | None = None) -> MissionContext:
+    """Every component of one robot, built before the first tick (a missing model fails here).
+
+    ``config`` is this robot's (``MissionConfig.for_robot``); ``cameras`` all of its cameras by name.
+    """
     d, t = config.detector, config.tracking
     if detector is None:
-        offered = {"model_path": d.model, "conf_threshold": d.conf_threshold, "iou_threshold": d.iou_threshold,
-                   "threads": d.threads, "providers": list(d.providers)}
+        offered = {"model_path": resolve_model_path(d.model), "conf_threshold": d.conf_threshold,
+                   "iou_threshold": d.iou_threshold, "threads": d.threads, "providers": list(d.providers)}
         accepted = set(detector_options(d.plugin))
         detector = create_detector(d.plugin, **{k: v for k, v in offered.items() if k in accepted})
     return MissionContext(
@@ -88,7 +114,81 @@ def build_context(robot: str, camera: CameraInfo, config: MissionConfig, target_
         target_filter=TargetFilter(TargetFilterConfig()),
         obstacle_config=ObstacleConfig(), obstacle_memory=ObstacleMemory(),
         target_class=target_class, target_radius_m=TARGET_RADIUS_M.get(target_class, 0.15),
+        ranging=_ranging(config, cameras or {camera.name: camera}), cameras=dict(cameras or {camera.name: camera}),
+        **_map_layers(config, start_pose),
     )
+
+
+def _map_layers(config: MissionConfig, start_pose) -> dict[str, Any]:
+    if not config.map.enabled:
+        return {}
+    from perception.mapping.grid import GridConfig, OccupancyGrid
+    from perception.mapping.objects import ObjectsLayer
+
+    half = config.map.size_m / 2.0
+    x, y = float(start_pose[0]), float(start_pose[1])
+    grid = OccupancyGrid(GridConfig(resolution_m=config.map.resolution_m, size_m=(config.map.size_m,) * 2,
+                                    origin_m=(x - half, y - half)))
+    return {"world_map": grid, "map_objects": ObjectsLayer()}
+
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+
+
+def resolve_model_path(path: str) -> str:
+    """A relative model path as given when it exists from here, else from the project root (where the
+    committed models live), so ``target-tracker run`` works from any directory."""
+    p = Path(path)
+    if p.is_absolute() or p.exists() or not (PROJECT_ROOT / p).exists():
+        return str(p)
+    return str(PROJECT_ROOT / p)
+
+
+def calibrated_cameras(cams: dict[str, CameraInfo], config: MissionConfig) -> dict[str, CameraInfo]:
+    """The robot's cameras with the intrinsics of ``config.calibration`` in place of the rig's (mounts kept)."""
+    import dataclasses
+
+    from perception.calibration import CalibrationError
+    from perception.calibration.calibration_file import load_calibration
+
+    try:
+        cal = load_calibration(config.calibration)
+        names = [config.camera]
+        if cal.stereo is not None:
+            names.append(config.ranging.right_camera)
+            pairs = zip(names, (cal.camera("left"), cal.camera("right")), strict=True)
+        else:
+            pairs = zip(names, (cal.camera(),), strict=True)
+        out = dict(cams)
+        for name, c in pairs:
+            if name not in cams:
+                raise CalibrationError(f"the robot has no camera {name!r} to calibrate")
+            old = cams[name]
+            if (c.width, c.height) != (old.width, old.height):
+                raise CalibrationError(f"camera {name!r} is {old.width}x{old.height}, the calibration is for "
+                                       f"{c.width}x{c.height}")
+            new = c.camera_info(old.mount_m, old.yaw_rad, old.modality, name)
+            out[name] = dataclasses.replace(old, model=new.model, fx=new.fx, fy=new.fy, cx=new.cx, cy=new.cy,
+                                            xi=new.xi)
+        return out
+    except (CalibrationError, OSError) as exc:
+        raise ConfigError([f"calibration {config.calibration}: {exc}"], "calibration") from None
+
+
+def _ranging(config: MissionConfig, cameras: dict[str, CameraInfo]) -> Any:
+    r = config.ranging
+    offered = {"pixel_sigma_px": r.pixel_sigma_px, "right_camera": r.right_camera, "cameras": cameras}
+    accepted = set(ranging_options(r.source))
+    return create_ranging(r.source, **{k: v for k, v in offered.items() if k in accepted})
+
+
+def attach_fleet(ctx: MissionContext, transport: Any, clock: Callable[[], float]) -> None:
+    """Give a robot its fleet link and fusion (before ``make_robot_run``: the tree grows a Fleet branch)."""
+    fc = ctx.config.fleet
+    ctx.transport = FleetLink(transport)
+    ctx.fleet_clock = clock
+    ctx.fleet = FleetFusion(mode=fc.fusion, max_age_s=fc.max_age_s, bearing_sigma_deg=fc.bearing_sigma_deg,
+                            max_gap_m=fc.max_gap_m, gate_m=fc.gate_m, switch_penalty_m=fc.switch_penalty_m)
 
 
 def _tracker_options(t: Any) -> dict[str, Any]:
@@ -101,6 +201,7 @@ class RobotRun:
     tree: py_trees.trees.BehaviourTree
     reader: Any  # blackboard client reading the robot's outputs
     snapshot: py_trees.visitors.SnapshotVisitor = field(default_factory=py_trees.visitors.SnapshotVisitor)
+    tree_log: TreeStatusLog = field(default_factory=TreeStatusLog)  # the trace's "tree" field (app/tree_log.py)
 
 
 def _reader(ctx: MissionContext) -> Any:
@@ -108,7 +209,7 @@ def _reader(ctx: MissionContext) -> Any:
     for key in (FRAME, CLOCK):
         client.register_key(key=key, access=py_trees.common.Access.WRITE)
     for key in (CMD_VELOCITY, MODE, TARGET_BOX, TARGET_ESTIMATE, TARGET_SOURCE, TARGET_STATUS, ROBOT_POSE,
-                VERIFY, DETECTIONS):
+                VERIFY, DETECTIONS, TARGET_RAY, FLEET_ESTIMATE, FLEET_ASSIGNMENT, FLEET_PEERS):
         client.register_key(key=key, access=py_trees.common.Access.READ)
     return client
 
@@ -156,7 +257,37 @@ def tick_robot(run: RobotRun, bundle: FrameBundle, clock: float | None = None) -
         "robot_pose": None if pose is None else [float(v) for v in pose],
         "cmd": [round(float(v), 4) for v in cmd], "tick_ms": round(tick_ms, 3),
         "stage_ms": {k: round(v, 3) for k, v in run.ctx.timings_ms.items()},
+        "tree": run.tree_log.changes(run.tree.root, run.snapshot.visited),
+        "target_cov": None if est is None else _cov_list(est[1]),
+        **_fleet_fields(run, c),
     }
+
+
+def _cov_list(cov: Any) -> list[list[float]]:
+    return [[round(float(v), 6) for v in row[:2]] for row in np.asarray(cov, float)[:2]]
+
+
+def _fleet_fields(run: RobotRun, c: Any) -> dict[str, Any]:
+    ray = _read(c, TARGET_RAY)
+    out: dict[str, Any] = {"target_ray": None if ray is None else _ray_dict(run.ctx.robot, ray)}
+    if run.ctx.transport is None:
+        return out
+    fused = _read(c, FLEET_ESTIMATE)
+    out.update({
+        "fleet_est": None if fused is None else [float(fused.xy[0]), float(fused.xy[1])],
+        "fleet_cov": None if fused is None else _cov_list(fused.cov),
+        "fleet_sources": None if fused is None else {k: round(float(v), 4) for k, v in fused.sources.items()},
+        "fleet_rays": [] if fused is None else [_ray_dict(r, ray) for r, ray in fused.rays],
+        "fleet_assignment": _read(c, FLEET_ASSIGNMENT) or {},
+        "fleet_peers": _read(c, FLEET_PEERS) or [],
+        "fleet_t": round(float(run.ctx.fleet_clock()), 4),  # the fleet's time line (wall time across processes)
+    })
+    return out
+
+
+def _ray_dict(robot: str, ray: Any) -> dict[str, Any]:
+    return {"robot": robot, "origin": [round(float(v), 4) for v in ray.origin],
+            "direction": [round(float(v), 5) for v in ray.direction]}
 
 
 def _truth_fields(line: dict[str, Any], bundle: FrameBundle, camera: str) -> None:
@@ -202,7 +333,41 @@ def summarise(lines: list[dict[str, Any]], loop_ms: list[float], wall_s: float, 
         "loop_ms_p95": float(np.percentile(loop_ms, 95)) if loop_ms else None,
         "stage_ms_mean": _stage_means(lines),
         "overruns": overruns, "wall_s": wall_s, "counters": counters,
+        "nees": _nees(lines, "target_est", "target_cov"),
+        **_fleet_summary(lines),
     }
+
+
+def _nees(lines: list[dict[str, Any]], est_key: str, cov_key: str) -> dict[str, Any] | None:
+    """Mean NEES of an estimate against the simulator's truth, with its 95 % band: is the covariance honest?"""
+    rows = [ln for ln in lines if ln.get(est_key) is not None and ln.get(cov_key) is not None
+            and ln.get("target_gt") is not None]
+    if not rows:
+        return None
+    err = np.array([np.subtract(ln[est_key], ln["target_gt"]) for ln in rows])
+    covs = np.array([ln[cov_key] for ln in rows], float)
+    lo, hi = nees_bounds(len(rows))
+    value = mean_nees(err, covs)
+    # consecutive ticks are correlated, so the band (for independent samples) is optimistic: shown as a guide
+    return {"mean": value, "n": len(rows), "band95": [lo, hi], "honest": bool(lo <= value <= hi)}
+
+
+def _fleet_summary(lines: list[dict[str, Any]]) -> dict[str, Any]:
+    if not any("fleet_est" in ln for ln in lines):
+        return {}
+    with_est = [ln for ln in lines if ln.get("fleet_est") is not None and ln.get("target_gt") is not None]
+    err = [math.dist(ln["fleet_est"], ln["target_gt"]) for ln in with_est]
+    # the agreed state while the robot heard its peers (after a peer stops, a robot is on its own)
+    last = next((ln for ln in reversed(lines) if ln.get("fleet_est") is not None and ln.get("fleet_peers")), None)
+    return {"fleet": {
+        "rmse_m": float(np.sqrt(np.mean(np.square(err)))) if err else None,
+        "coverage": len(with_est) / len(lines) if lines else 0.0,
+        "nees": _nees(lines, "fleet_est", "fleet_cov"),
+        "following_fleet_s": sum(ln["mode"] == "following_fleet" for ln in lines) * (
+            (lines[1]["t"] - lines[0]["t"]) if len(lines) > 1 else 0.0),
+        "final_estimate": None if last is None else last["fleet_est"],
+        "final_assignment": None if last is None else last["fleet_assignment"],
+    }}
 
 
 def _on_target(line: dict[str, Any]) -> bool:
@@ -248,26 +413,58 @@ def run_mission(scenario: Scenario, config: MissionConfig, *, max_ticks: int | N
                 detector_factory: Callable[[str], Any] | None = None,
                 tracker_factory: Callable[[str], Callable[[], Any]] | None = None,
                 on_tick: Callable[[dict[str, Any], dict[str, FrameBundle]], None] | None = None,
-                before_tick: Callable[[str, FrameBundle], None] | None = None) -> dict[str, Any]:
-    """Run every robot's tree over the scenario; write the trace (JSON lines) and the report (JSON)."""
+                before_tick: Callable[[str, FrameBundle], None] | None = None,
+                observers: Sequence[MissionObserver] = (), robots: Sequence[str] | None = None,
+                transport_factory: Callable[[str, Callable[[], float]], Any] | None = None) -> dict[str, Any]:
+    """Run every robot's tree over the scenario; write the trace (JSON lines) and the report (JSON).
+
+    ``robots``: the robots this process runs (default: all; the others stand still, or follow their
+    scripted commands). ``transport_factory(robot, clock)``: each robot's fleet transport; by default,
+    with several robots and ``fleet.enabled``, they share an in-process bus on the simulation clock.
+    ``observers`` (e.g. the rerun recorder) see every robot's run before the first tick, each tick's
+    trace lines and bundles, and the final report.
+    """
     py_trees.blackboard.Blackboard.clear()
     sim = None if source is not None else Simulator(scenario)
     infos = sim.camera_infos() if sim else cameras
     if infos is None:
         raise ValueError("a source other than the simulator needs the robots' camera calibrations (cameras=...)")
-    target_class = target_class_of(scenario, config)
     n = scenario.n_ticks if max_ticks is None else min(max_ticks, scenario.n_ticks)
     runs: dict[str, RobotRun] = {}
     bundles = sim.reset() if source is None else next(source)
-    for name in bundles:
+    chosen = list(bundles) if robots is None else list(robots)
+    unknown = sorted(set(chosen) - set(bundles)) + sorted(set(config.robots) - set(bundles))
+    if unknown:
+        raise ConfigError([f"no robot {r!r} in scenario {scenario.name!r} (robots: {', '.join(bundles)})"
+                           for r in unknown], "robots")
+    clock_t = [bundles[chosen[0]].t if chosen else 0.0]
+    fleet_on = config.fleet.enabled and (transport_factory is not None or len(chosen) > 1)
+    if fleet_on and transport_factory is None:
+        bus = InProcessBus()
+
+        def transport_factory(robot: str, clock: Callable[[], float]) -> Any:
+            fc = config.for_robot(robot).fleet
+            return InProcessTransport(robot, bus, clock=clock, lease_s=fc.lease_s)
+    transports = []
+    for name in chosen:
+        rc = config.for_robot(name)
         cams = infos.get(name, {})
-        if config.camera not in cams:
-            raise ValueError(f"robot {name!r} has no camera {config.camera!r} (has: {sorted(cams)})")
+        if rc.calibration:
+            cams = calibrated_cameras(cams, rc)
+        if rc.camera not in cams:
+            raise ConfigError([f"robot {name!r} has no camera {rc.camera!r} (has: {', '.join(sorted(cams))}); "
+                               f"set camera in [mission.robots.{name}]"], "camera")
         spec = scenario.robot(name)
         det = detector_factory(name) if detector_factory else None
         trk = tracker_factory(name) if tracker_factory else None
-        runs[name] = make_robot_run(build_context(name, cams[config.camera], config, target_class,
-                                                  spec.start_pose, det, trk))
+        ctx = build_context(name, cams[rc.camera], rc, target_class_of(scenario, rc), spec.start_pose, det, trk,
+                            cameras=cams)
+        if fleet_on:
+            transports.append(transport_factory(name, lambda: clock_t[0]))
+            attach_fleet(ctx, transports[-1], getattr(transports[-1], "clock", lambda: clock_t[0]))
+        runs[name] = make_robot_run(ctx)
+    for obs in observers:
+        obs.start(scenario, runs, infos)
     lines: list[dict[str, Any]] = []
     loop_ms: list[float] = []
     rate = RateKeeper(config.rate_hz, realtime)
@@ -292,10 +489,11 @@ def run_mission(scenario: Scenario, config: MissionConfig, *, max_ticks: int | N
                 b = bundles.get(name)
                 if b is None:
                     continue
+                clock_t[0] = b.t
                 if before_tick:
                     before_tick(name, b)
                 line = tick_robot(run, b)
-                _truth_fields(line, b, config.camera)
+                _truth_fields(line, b, run.ctx.config.camera)
                 lines_by_robot[name] = line
             loop_ms.append(1000.0 * (time.perf_counter() - t0))
             for line in lines_by_robot.values():
@@ -304,13 +502,20 @@ def run_mission(scenario: Scenario, config: MissionConfig, *, max_ticks: int | N
                     trace_f.write(json.dumps(line) + "\n")
             if on_tick:
                 on_tick(lines_by_robot, bundles)
+            for obs in observers:
+                obs.tick(lines_by_robot, bundles, runs)
             bar.update(1)
             rate.wait()
     finally:
         bar.close()
         if trace_f:
             trace_f.close()
+        for t in transports:
+            t.close()
     counters = {name: vars(r.ctx.counters) for name, r in runs.items()}
+    for name, r in runs.items():
+        if r.ctx.transport is not None:
+            counters[name] = {**counters[name], "transport": r.ctx.transport.stats.as_dict()}
     per_robot = {}
     for name in runs:
         robot_lines = [ln for ln in lines if ln["robot"] == name]
@@ -318,6 +523,8 @@ def run_mission(scenario: Scenario, config: MissionConfig, *, max_ticks: int | N
     first = next(iter(per_robot.values()))
     out = {"scenario": scenario.name, "seed": scenario.seed, **first, "robots": per_robot,
            "config": _config_dict(config)}
+    for obs in observers:
+        obs.close(out)
     if report:
         report.parent.mkdir(parents=True, exist_ok=True)
         report.write_text(json.dumps(out, indent=2) + "\n")

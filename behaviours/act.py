@@ -15,6 +15,8 @@ import py_trees
 from behaviours.context import (
     CLOCK,
     CMD_VELOCITY,
+    FLEET_ASSIGNMENT,
+    FLEET_ESTIMATE,
     FREE_SPACE,
     LOCALISATION_OK,
     MODE,
@@ -23,6 +25,7 @@ from behaviours.context import (
     TARGET_ESTIMATE,
     TARGET_EVER_SEEN,
     TARGET_LAST_KNOWN,
+    TARGET_RAY,
     TARGET_STATUS,
     MissionBehaviour,
 )
@@ -75,11 +78,17 @@ class Command(MissionBehaviour):
 
 
 class TargetInSight(MissionBehaviour):
-    READS = (TARGET_BOX, TARGET_ESTIMATE)
+    """Condition: this robot has the target (a box or an estimate), or, with ``fleet.follow_fleet``, the fleet has."""
+
+    READS = (TARGET_BOX, TARGET_ESTIMATE, FLEET_ESTIMATE)
 
     def update(self) -> Status:
-        return Status.SUCCESS if self.get(TARGET_BOX) is not None or self.get(TARGET_ESTIMATE) is not None \
-            else Status.FAILURE
+        if self.get(TARGET_BOX) is not None or self.get(TARGET_ESTIMATE) is not None:
+            return Status.SUCCESS
+        if self.ctx.config.fleet.follow_fleet and self.get(FLEET_ESTIMATE) is not None:
+            self.feedback_message = "the fleet sees it"
+            return Status.SUCCESS
+        return Status.FAILURE
 
 
 class TargetWasSeen(MissionBehaviour):
@@ -91,23 +100,37 @@ class TargetWasSeen(MissionBehaviour):
 
 class Follow(MissionBehaviour):
     """Keep the target centred and hold the standoff distance, with speed scaled by range; never closer
-    than ``min_distance_m`` (it backs away)."""
+    than ``min_distance_m`` (it backs away).
 
-    READS = (TARGET_BOX, TARGET_ESTIMATE, ROBOT_POSE, TARGET_STATUS)
+    Where the target is: this robot's own estimate; else the fleet's fused estimate (a robot that does not
+    see the target goes where the fleet says it is); else the bearing of its own box, without range. With a
+    fleet, only the robot the target is assigned to drives to it; the others keep it in view ("observing").
+    """
+
+    READS = (TARGET_BOX, TARGET_ESTIMATE, ROBOT_POSE, TARGET_STATUS, TARGET_RAY, FLEET_ESTIMATE, FLEET_ASSIGNMENT)
     WRITES = (CMD_VELOCITY, MODE)
 
     def update(self) -> Status:
         f = self.ctx.config.follow
         est, box, pose = self.get(TARGET_ESTIMATE), self.get(TARGET_BOX), self.get(ROBOT_POSE)
+        fleet, ray = self.get(FLEET_ESTIMATE), self.get(TARGET_RAY)
         cam = self.ctx.camera
+        from_fleet = False
         if est is not None:
             rng, bearing = body_frame(pose, est[0])
+        elif fleet is not None and self.ctx.config.fleet.follow_fleet:
+            rng, bearing = body_frame(pose, fleet.xy)
+            from_fleet = True
+        elif ray is not None:  # no range (omnidirectional camera): the bearing of the ray
+            rng, bearing = None, _wrap(math.atan2(ray.direction[1], ray.direction[0]) - pose[2])
         else:  # a box without depth: bearing from the pixel only, no range
             u = box[0] + box[2] / 2
             rng, bearing = None, cam.yaw_rad - math.atan((u - cam.cx) / cam.fx)
+        assigned = (self.get(FLEET_ASSIGNMENT) or {}).get("target")
+        observing = assigned is not None and assigned != self.ctx.robot
         wz = float(np.clip(f.k_yaw * bearing, -f.max_yaw_rate_rps, f.max_yaw_rate_rps))
         v = 0.0
-        if rng is not None and not f.rotate_only:
+        if rng is not None and not f.rotate_only and not observing:
             if rng < f.min_distance_m:
                 v = -0.3
             else:
@@ -117,7 +140,11 @@ class Follow(MissionBehaviour):
         # drive along the camera axis only: the path the robot sweeps is then the one its camera checks
         self.set(CMD_VELOCITY, (v, 0.0, wz))
         status = self.get(TARGET_STATUS)
-        if status == "reacquiring":
+        if from_fleet:
+            mode = "following_fleet"
+        elif observing:
+            mode = "observing"
+        elif status == "reacquiring":
             mode = "reacquiring"
         elif rng is not None and rng > f.standoff_m + 0.4 and not f.rotate_only:
             mode = "approaching"
@@ -159,7 +186,12 @@ class GoToLastKnown(TimedStage):
         last = self.get(TARGET_LAST_KNOWN)
         if last is None:
             return Status.SUCCESS
-        rng, bearing = body_frame(self.get(ROBOT_POSE), last[0])
+        goal = last[0]
+        grid = self.ctx.world_map
+        if grid is not None and grid.is_occupied(goal):  # measured on an obstacle's face: go to free floor by it
+            free = grid.nearest_free(goal, max_radius_m=1.0, clearance_m=0.2)
+            goal = goal if free is None else free
+        rng, bearing = body_frame(self.get(ROBOT_POSE), goal)
         if rng <= r.arrive_m:
             self.feedback_message = "arrived"
             return Status.SUCCESS
@@ -182,6 +214,7 @@ class Search(TimedStage):
     def initialise(self) -> None:
         super().initialise()
         self.start_heading = None
+        self.sign, self.why = 1.0, ""
         self.phase = 0
         self.turned = 0.0
         self.last_heading = None
@@ -191,26 +224,47 @@ class Search(TimedStage):
         if self.elapsed() > r.search_s:
             self.feedback_message = "search timed out"
             return Status.SUCCESS
-        heading = float(self.get(ROBOT_POSE)[2])
+        pose = self.get(ROBOT_POSE)
+        heading = float(pose[2])
         if self.start_heading is None:
             self.start_heading = self.last_heading = heading
+            self.sign = self._first_side(pose, math.radians(r.search_angle_deg))
         self.turned += _wrap(heading - self.last_heading)
         self.last_heading = heading
         a = math.radians(r.search_angle_deg)
-        targets = (a, -a, -a + 2 * math.pi)  # left, right, then a full sweep anticlockwise
+        # first side, other side, then a full sweep (left first unless the map shows a wall there)
+        targets = tuple(self.sign * g for g in (a, -a, -a + 2 * math.pi))
         while self.phase < len(targets):
             goal = targets[self.phase]
-            direction = 1.0 if self.phase != 1 else -1.0
+            direction = self.sign * (1.0 if self.phase != 1 else -1.0)
             if (goal - self.turned) * direction > 0.03:
                 break
             self.phase += 1
         if self.phase >= len(targets):
             return Status.SUCCESS
-        direction = 1.0 if self.phase != 1 else -1.0
+        direction = self.sign * (1.0 if self.phase != 1 else -1.0)
         self.set(CMD_VELOCITY, (0.0, 0.0, direction * r.search_yaw_rate_rps))
         self.set(MODE, "searching")
-        self.feedback_message = ("left", "right", "wide sweep")[self.phase]
+        sides = ("left", "right") if self.sign > 0 else ("right", "left")
+        self.feedback_message = (*sides, "wide sweep")[self.phase] + self.why
         return Status.RUNNING
+
+    def _first_side(self, pose, angle: float) -> float:
+        """+1 (left first) or -1: never sweep first towards a wall the map shows within ``search_clearance_m``."""
+        self.why = ""
+        grid = self.ctx.world_map
+        if grid is None:
+            return 1.0
+        reach = self.ctx.config.map.search_clearance_m
+        blocked = []
+        for side in (1.0, -1.0):
+            h = pose[2] + side * angle
+            end = (pose[0] + reach * math.cos(h), pose[1] + reach * math.sin(h))
+            blocked.append(grid.occupied_along(pose[:2], end))
+        if blocked[0] and not blocked[1]:
+            self.why = " (wall on the left)"
+            return -1.0
+        return 1.0
 
 
 class HoldLost(MissionBehaviour):

@@ -33,6 +33,10 @@ TARGET_WORLD = "target/world"  # WorldEstimate of this tick | None
 TARGET_DEPTH = "target/depth"  # DepthSample of the box this tick | None
 TARGET_ESTIMATE = "target/estimate"  # (mean xy, cov) from the target filter, None when too old
 TARGET_LAST_KNOWN = "target/last_known"  # (xy, t) of the last measured position
+TARGET_RAY = "target/ray"  # world bearing Ray through the target's centre this tick | None
+FLEET_ESTIMATE = "fleet/estimate"  # perception.fleet_fusion.FleetEstimate | None
+FLEET_ASSIGNMENT = "fleet/assignment"  # {target: robot}
+FLEET_PEERS = "fleet/peers"  # robots heard from within the lease
 FREE_SPACE = "obstacles/free_space"
 CMD_VELOCITY = "cmd/velocity"  # (vx, vy, wz) body frame
 MODE = "mode"
@@ -46,6 +50,8 @@ class Counters:
     detector_runs: int = 0
     skipped_frames: int = 0
     lost_events: int = 0
+    fleet_sent: int = 0
+    fleet_errors: int = 0
 
 
 @dataclass
@@ -65,6 +71,14 @@ class MissionContext:
     target_class: str  # "person" | "robot"
     target_radius_m: float  # near surface to body centre, for projection
     obstacle_memory: Any = None  # perception.obstacles.ObstacleMemory
+    ranging: Any = None  # perception.ranging.base.RangingSource
+    cameras: dict[str, CameraInfo] = field(default_factory=dict)  # all of the robot's cameras, by name
+    transport: Any = None  # app.transport.Transport; None: this robot is alone
+    fleet: Any = None  # perception.fleet_fusion.FleetFusion
+    fleet_clock: Any = None  # () -> s: the time line messages are stamped and judged on
+    fleet_table: dict[str, Any] = field(default_factory=dict)  # robot -> its latest fleet_fusion.Observation
+    world_map: Any = None  # perception.mapping.grid.OccupancyGrid | None
+    map_objects: Any = None  # perception.mapping.objects.ObjectsLayer (the target's last known position)
     tracker: Any = None
     counters: Counters = field(default_factory=Counters)
     timings_ms: dict[str, float] = field(default_factory=lambda: defaultdict(float))

@@ -29,6 +29,7 @@ from behaviours.context import (
     TARGET_EVER_SEEN,
     TARGET_LAST_KNOWN,
     TARGET_LOCKED,
+    TARGET_RAY,
     TARGET_SOURCE,
     TARGET_STATUS,
     TARGET_WORLD,
@@ -36,6 +37,7 @@ from behaviours.context import (
     MissionBehaviour,
     Stopwatch,
 )
+from perception.mapping.grid import beam_ends
 from perception.obstacles import free_space_from_depth
 from perception.projection import box_depth, project_box
 from perception.verification import iou
@@ -309,30 +311,34 @@ class MarkTracking(MissionBehaviour):
 
 
 class EstimateTarget(MissionBehaviour):
-    """Depth over the box, Luo eq. 3-5 into the world, then the constant-velocity target filter."""
+    """The ranging source on the box (depth image, thermal stereo, or a bearing only), Luo eq. 3-5 into the
+    world, then the constant-velocity target filter."""
 
     READS = (FRAME, TARGET_BOX, ROBOT_POSE, ROBOT_COV)
-    WRITES = (TARGET_WORLD, TARGET_ESTIMATE, TARGET_LAST_KNOWN, TARGET_DEPTH)
+    WRITES = (TARGET_WORLD, TARGET_ESTIMATE, TARGET_LAST_KNOWN, TARGET_DEPTH, TARGET_RAY)
 
     def update(self) -> Status:
         frame, box = self.get(FRAME), self.get(TARGET_BOX)
         tf = self.ctx.target_filter
-        world = sample = None
+        world = sample = ray = None
         with Stopwatch(self.ctx, "estimate"):
-            if box is not None and frame.depth is not None:
-                sample = box_depth(frame.depth, box)
-                if sample is not None:
-                    world = project_box(box, sample, self.ctx.camera, self.get(ROBOT_POSE), self.get(ROBOT_COV),
-                                        surface_offset_m=self.ctx.target_radius_m)
-                    if tf.update(frame.t, world.xy, world.cov):
-                        self.set(TARGET_LAST_KNOWN, (np.array(world.xy, dtype=float), frame.t))
+            if box is not None:
+                m = self.ctx.ranging.measure(frame, box, self.ctx.camera, self.get(ROBOT_POSE), self.get(ROBOT_COV),
+                                             self.ctx.target_radius_m)
+                world, sample, ray = m.world, m.depth, m.ray
+                if world is not None and tf.update(frame.t, world.xy, world.cov):
+                    self.set(TARGET_LAST_KNOWN, (np.array(world.xy, dtype=float), frame.t))
         self.set(TARGET_WORLD, world)
         self.set(TARGET_DEPTH, sample)
+        self.set(TARGET_RAY, ray)
         est = None
         if tf.estimate() is not None and tf.time_since_update(frame.t) <= self.ctx.config.recovery.coast_s:
             est = tf.predict(frame.t)
         self.set(TARGET_ESTIMATE, est)
-        self.feedback_message = "no estimate" if est is None else f"target at ({est[0][0]:.2f}, {est[0][1]:.2f})"
+        if est is not None:
+            self.feedback_message = f"target at ({est[0][0]:.2f}, {est[0][1]:.2f})"
+        else:
+            self.feedback_message = "bearing only" if ray is not None else "no estimate"
         return Status.SUCCESS
 
 
@@ -364,4 +370,52 @@ class MapObstacles(MissionBehaviour):
         self.set(FREE_SPACE, free)
         near = float(np.min(free.ranges_m)) if len(free.ranges_m) else math.inf
         self.feedback_message = f"nearest obstacle {near:.2f} m"
+        return Status.SUCCESS
+
+
+class UpdateMap(MissionBehaviour):
+    """The occupancy grid from what the robot sees: each free-space sector of the depth image as a beam (a
+    return where an obstacle is, free to the depth range where none is), and any laser scan; the target's
+    last known position as an object in the map."""
+
+    READS = (FRAME, FREE_SPACE, ROBOT_POSE, TARGET_LAST_KNOWN)
+
+    def __init__(self, name: str, ctx) -> None:
+        super().__init__(name, ctx)
+        self.last_free = None
+        self.last_known_t = None
+
+    def update(self) -> Status:
+        grid = self.ctx.world_map
+        if grid is None:
+            return Status.SUCCESS
+        frame, pose, free = self.get(FRAME), self.get(ROBOT_POSE), self.get(FREE_SPACE)
+        with Stopwatch(self.ctx, "map"):
+            if free is not None and free is not self.last_free:  # MapObstacles rebuilds it every map_every frames
+                self.last_free = free
+                # the obstacle points themselves as returns (a sector's range sits on its centre line, up to
+                # range x half-width off), and sectors seen free to the depth range as beams without one
+                open_ = ~free.unknown & np.isinf(free.ranges_m)
+                ends, hit = beam_ends(pose[:2], pose[2] + free.bearings_rad[open_],
+                                      np.full(int(open_.sum()), np.nan), free.max_range_m, free.max_range_m)
+                pts = free.points_body if free.points_body is not None else np.zeros((0, 2))
+                if len(pts) > 400:
+                    pts = pts[:: len(pts) // 400 + 1]
+                c, s_ = math.cos(pose[2]), math.sin(pose[2])
+                world = np.asarray(pose[:2]) + pts @ np.array([[c, s_], [-s_, c]])
+                grid.update_scan(pose[:2], np.vstack([ends, world]),
+                                 np.concatenate([hit, np.ones(len(world), bool)]))
+            for scan in frame.scans.values():
+                info = scan.info
+                c, s_ = math.cos(pose[2]), math.sin(pose[2])
+                origin = np.array([pose[0] + c * info.mount_m[0] - s_ * info.mount_m[1],
+                                   pose[1] + s_ * info.mount_m[0] + c * info.mount_m[1]])
+                angles = pose[2] + info.yaw_rad + info.angle_min + info.angle_increment * np.arange(len(scan.ranges))
+                ends, hit = beam_ends(origin, angles, scan.ranges, info.range_max, grid.config.max_free_range_m)
+                grid.update_scan(origin, ends, hit)
+        last = self.get(TARGET_LAST_KNOWN)
+        if last is not None and self.ctx.map_objects is not None and last[1] != self.last_known_t:
+            self.last_known_t = last[1]
+            self.ctx.map_objects.set_last_known_target(last[0], last[1])
+        self.feedback_message = f"{int((grid.log_odds > grid.l_occ_thresh).sum())} occupied cells"
         return Status.SUCCESS

@@ -10,8 +10,13 @@
     │   │   │   ├── Acquire           detect, choose the target, (re-)initialise the tracker
     │   │   │   └── NoTarget          count misses; report unseen, then lost
     │   │   ├── EstimateTarget        depth -> eq. 3-5 -> target filter
-    │   │   └── MapObstacles          free space from depth
+    │   │   ├── MapObstacles          free space from depth
+    │   │   └── UpdateMap             occupancy grid (depth free space, laser); last known position
     │   └── FrameSkipped
+    ├── Fleet (sequence; only with a transport)
+    │   ├── ShareObservation      publish own estimate / bearing ray and pose
+    │   ├── GatherFleet           peers' messages; drop robots silent past the lease
+    │   └── FuseFleet             MAP fusion (TMF eq. 10-12) with ray triangulation; assignment
     └── Act (parallel: both every tick)
         ├── Decide (selector)
         │   ├── Watchdog: Stale? -> Stop
@@ -37,6 +42,7 @@ from behaviours.act import (
     TargetWasSeen,
 )
 from behaviours.context import MissionContext
+from behaviours.fleet import FuseFleet, GatherFleet, ShareObservation
 from behaviours.perceive import (
     Acquire,
     CheckFrame,
@@ -48,6 +54,7 @@ from behaviours.perceive import (
     MarkTracking,
     NoTarget,
     TrackStep,
+    UpdateMap,
     VerifyTrack,
 )
 
@@ -62,7 +69,7 @@ def build_mission_tree(ctx: MissionContext) -> py_trees.behaviour.Behaviour:
     target = Selector("Target", memory=False, children=[keep_lock, Acquire("Acquire", ctx), NoTarget("NoTarget", ctx)])
     pipeline = Sequence("Pipeline", memory=False, children=[
         CheckFrame("CheckFrame", ctx), Localise("Localise", ctx), target, EstimateTarget("EstimateTarget", ctx),
-        MapObstacles("MapObstacles", ctx)])
+        MapObstacles("MapObstacles", ctx), UpdateMap("UpdateMap", ctx)])
     perceive = Selector("Perceive", memory=False, children=[
         pipeline, py_trees.behaviours.Success("FrameSkipped")])
     recover = Sequence("Recover", memory=False, children=[
@@ -79,4 +86,9 @@ def build_mission_tree(ctx: MissionContext) -> py_trees.behaviour.Behaviour:
     # is still running, and the stage keeps its progress (a sequence would skip the filter while it runs)
     act = py_trees.composites.Parallel("Act", policy=py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=False),
                                        children=[decide, AvoidObstacles("AvoidObstacles", ctx)])
-    return Sequence("Mission", memory=False, children=[perceive, act])
+    children = [perceive, act]
+    if ctx.transport is not None:
+        fleet = Sequence("Fleet", memory=False, children=[
+            ShareObservation("ShareObservation", ctx), GatherFleet("GatherFleet", ctx), FuseFleet("FuseFleet", ctx)])
+        children = [perceive, fleet, act]
+    return Sequence("Mission", memory=False, children=children)

@@ -7,12 +7,12 @@ covariance intersection, and Hungarian assignment, against a plain average in th
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
+from bench.results import write_json
 from perception.assignment import Assigner
 from perception.fusion import MapFuser, SensorEstimate, covariance_intersection, map_fuse
 
@@ -59,9 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     for k, v in res.items():
         print(f"  {k:28s} {v:8.3f} ms   ({v / res['average_ms']:.1f}x the plain average)")
     print(f"  MAP fusion of {args.robots} estimates under 1 ms: {'yes' if res['map_fuser_ms'] < 1.0 else 'NO'}")
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"robots": args.robots, **res}, indent=2) + "\n")
+    write_json(args.json, {"robots": args.robots, **res})
     return 0
 
 

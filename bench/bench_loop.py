@@ -10,7 +10,6 @@ ticked over the same frames in each mode with OpenCV and onnxruntime on one thre
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
@@ -22,6 +21,7 @@ import py_trees
 
 from app.config import mission_config
 from app.mission import build_context, make_robot_run, run_mission, target_class_of, tick_robot
+from bench.results import write_json
 from sim_fixtures.scenario import load_scenario
 from sim_fixtures.simulator import Simulator
 
@@ -80,9 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     print("  mean per-stage ms per tick (tracking | baseline):")
     for k in sorted(set(res_t["stages_mean_ms"]) | set(res_b["stages_mean_ms"])):
         print(f"    {k:12s} {res_t['stages_mean_ms'].get(k, 0):7.2f} | {res_b['stages_mean_ms'].get(k, 0):7.2f}")
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(out, indent=2) + "\n")
+    write_json(args.json, out)
     return 0
 
 

@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import copy
 import gc
-import json
 import math
 import os
 import platform
@@ -38,6 +37,7 @@ import cv2
 import numpy as np
 
 from bench.naive_raycast import camera_position, naive_render_camera
+from bench.results import write_json
 from sim_fixtures.scenario import Scenario, load_scenario, scenario_from_dict
 from sim_fixtures.simulator import Simulator
 
@@ -417,9 +417,8 @@ def main(argv: list[str] | None = None) -> int:
     res["agreement_checks"] = agreement_checks()
     res["wall_s"] = time.perf_counter() - t0
     print_report(res)
+    write_json(args.json, res)
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(res, indent=2) + "\n")
         print(f"wrote {args.json}")
     return 0
 

@@ -91,6 +91,57 @@ class CameraInfo:
     yaw_rad: float = 0.0  # optical axis heading in the body frame (omni: direction of image +x)
     modality: str = "rgb"  # "rgb" | "thermal"
     has_depth: bool = False
+    # thermal cameras: the temperatures (degC) that grey levels 0 and 255 stand for (linear in between); None: unknown
+    temp_range_c: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class LaserInfo:
+    """Static description of a 2-D laser range finder (ROS ``sensor_msgs/LaserScan`` fields plus its mount).
+
+    Beam ``i`` points at ``angle_min + i * angle_increment`` (radians, counter-clockwise from the sensor's
+    x axis, which is turned by ``yaw_rad`` from the body's x axis); the scan plane is level at ``mount_m[2]``.
+    """
+
+    name: str
+    n_beams: int
+    angle_min: float
+    angle_increment: float
+    range_min: float
+    range_max: float
+    rate_hz: float = 40.0
+    range_noise_m: float = 0.0  # 1-sigma, as specified by the maker
+    mount_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # scan centre in the body frame
+    yaw_rad: float = 0.0
+
+    @property
+    def angles(self) -> np.ndarray:
+        return self.angle_min + self.angle_increment * np.arange(self.n_beams)
+
+
+@dataclass(frozen=True, eq=False)
+class LaserScan:
+    """One sweep: ranges in metres (float32, whole millimetres), NaN where the beam gave no return.
+
+    A return beyond ``range_max`` is reported as NaN (no echo), one under ``range_min`` too.
+    """
+
+    t: float
+    info: LaserInfo
+    ranges: np.ndarray
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, LaserScan):
+            return NotImplemented
+        return (self.t == other.t and self.info == other.info
+                and np.array_equal(self.ranges, other.ranges, equal_nan=True))
+
+    def points(self) -> np.ndarray:
+        """(N, 2) end points of the valid beams in the sensor frame."""
+        a = self.info.angles
+        ok = np.isfinite(self.ranges)
+        r = self.ranges[ok].astype(np.float64)
+        return np.stack([r * np.cos(a[ok]), r * np.sin(a[ok])], axis=1)
 
 
 @dataclass
@@ -105,6 +156,7 @@ class FrameBundle:
     marker: MarkerPose | None
     truth: Truth | None = None
     extras: dict[str, Any] = field(default_factory=dict)
+    scans: dict[str, LaserScan] = field(default_factory=dict)  # laser name -> latest sweep (sensor kind "laser")
 
     def meta(self) -> dict[str, Any]:
         """The non-image part as JSON-ready data."""
@@ -117,7 +169,8 @@ class FrameBundle:
         }
 
     @staticmethod
-    def from_meta(meta: dict[str, Any], images: dict[str, np.ndarray], depth: np.ndarray | None) -> FrameBundle:
+    def from_meta(meta: dict[str, Any], images: dict[str, np.ndarray], depth: np.ndarray | None,
+                  scans: dict[str, LaserScan] | None = None) -> FrameBundle:
         o = meta["odometry"]
         return FrameBundle(
             t=meta["t"], tick=meta["tick"], robot=meta["robot"], images=images, depth=depth,
@@ -126,6 +179,7 @@ class FrameBundle:
             marker=None if meta["marker"] is None else MarkerPose(**meta["marker"]),
             truth=None if meta["truth"] is None else truth_from_dict(meta["truth"]),
             extras=dict(meta.get("extras", {})),
+            scans=dict(scans or {}),
         )
 
 
@@ -157,7 +211,16 @@ def camera_info_to_dict(c: CameraInfo) -> dict[str, Any]:
 
 
 def camera_info_from_dict(d: dict[str, Any]) -> CameraInfo:
-    return CameraInfo(**{**d, "mount_m": tuple(d["mount_m"])})
+    rng = d.get("temp_range_c")
+    return CameraInfo(**{**d, "mount_m": tuple(d["mount_m"]), **({"temp_range_c": tuple(rng)} if rng else {})})
+
+
+def laser_info_to_dict(i: LaserInfo) -> dict[str, Any]:
+    return asdict(i)
+
+
+def laser_info_from_dict(d: dict[str, Any]) -> LaserInfo:
+    return LaserInfo(**{**d, "mount_m": tuple(d["mount_m"])})
 
 
 def quantise_depth_m(depth: np.ndarray) -> np.ndarray:

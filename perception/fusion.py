@@ -8,8 +8,10 @@ Pure computation, 2-D (x, y on the ground plane). Three pieces:
 * ``covariance_intersection`` -- consistent for unknown cross-correlation (never overconfident).
 
 ``MapFuser`` glues them to a ``SensorAccuracy`` model that learns each source's variance online from its
-agreement with the fused result (never from ground truth). ``nees``/``mean_nees`` check that a claimed
-covariance is honest (mean NEES equals the dimension, 2, when it is).
+agreement with the fused result (never from ground truth), and optionally to a ``CovarianceScale`` that learns
+per-source scales on each estimate's own covariance from leave-one-out residuals (which, unlike the first, can
+tell two sources apart). ``nees``/``mean_nees`` check that a claimed covariance is honest (mean NEES equals the
+dimension, 2, when it is).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 from scipy import optimize, stats
 
 __all__ = [
+    "CovarianceScale",
     "FusedEstimate",
     "MapFuser",
     "SensorAccuracy",
@@ -349,6 +352,92 @@ class SensorAccuracy:
         return {s: v.copy() for s, v in self._var.items()}
 
 
+class CovarianceScale:
+    """Per-source scale factors on each estimate's own covariance, learnt online by maximum likelihood from
+    leave-one-out residuals (never from ground truth).
+
+    Why: residuals against the fused result (``SensorAccuracy``) show only the sum of two sources' variances, so with
+    two sources the learnt variances drift to an equal split and the better sensor cannot be told apart. This model
+    keeps each sensor's own covariance (its shape, and the ratio between sensors that the sensor models give) and
+    learns how far off each claim is. Source k's covariance is ``C_k' = sum_a s_ka lam_a e_a e_a^T`` over the principal
+    axes a (major, minor) of its claimed ``C_k``. After a fusion of K >= 2 sources, the residual
+    ``r_k = x_k - x_(-k)`` against the product of the others has covariance ``S_k = C_k' + P_(-k)``; one gradient step
+    on its Gaussian log-likelihood in ``log s_ka`` is ``g_ka = u^T B_a u - tr(S_k^-1 B_a)`` with ``u = S_k^-1 r_k``
+    and ``B_a = s_ka lam_a e_a e_a^T`` (zero on average when the claim is honest); then
+    ``log s <- log s + rate g - shrink log s``, clipped to ``+-max_log``.
+
+    The scales are identifiable with K >= 3 independent sources, and with K = 2 where the ratio of the two claims
+    changes over time; ``shrink`` pulls them back towards the claims (scale 1) where the data say nothing.
+    """
+
+    def __init__(self, rate: float = 0.05, shrink: float = 0.01, max_log: float = 3.0):
+        if not 0.0 < rate <= 1.0:
+            raise ValueError("rate must be in (0, 1]")
+        if not 0.0 <= shrink < 1.0:
+            raise ValueError("shrink must be in [0, 1)")
+        if not max_log > 0:
+            raise ValueError("max_log must be positive")
+        self.rate, self.shrink, self.max_log = float(rate), float(shrink), float(max_log)
+        self._log: dict[str, np.ndarray] = {}  # source -> (2,) log scale of the (major, minor) axis
+        self._count: dict[str, int] = {}
+
+    def scales(self, source: str) -> np.ndarray:
+        """``(2,)`` current scale of ``source``'s (major, minor) claimed axis; ones for an unknown source."""
+        return np.exp(self._log.get(source, np.zeros(2)))
+
+    def count(self, source: str) -> int:
+        return self._count.get(source, 0)
+
+    @property
+    def sources(self) -> list[str]:
+        return sorted(self._log)
+
+    def _parts(self, sources: Sequence[str], covs: np.ndarray) -> np.ndarray:
+        """``(K, 2, 2, 2)``: per source, the scaled major (index 0) and minor (index 1) parts of its covariance."""
+        c = _sym(np.asarray(covs, dtype=float).reshape(len(sources), 2, 2))
+        lam, vec = np.linalg.eigh(c)  # ascending eigenvalues
+        lam, vec = lam[:, ::-1], vec[:, :, ::-1]  # major first
+        s = np.array([self.scales(src) for src in sources], dtype=float).reshape(len(sources), 2)
+        return np.einsum("ka,kia,kja->kaij", s * lam, vec, vec)
+
+    def apply(self, sources: Sequence[str], covs: np.ndarray) -> np.ndarray:
+        """``(K, 2, 2)`` the claimed covariances ``covs`` with each source's learnt scales applied."""
+        return self._parts(sources, covs).sum(axis=1)
+
+    def update(self, sources: Sequence[str], means: np.ndarray, covs: np.ndarray) -> int:
+        """One step from one fusion of ``means (K, 2)`` with their claimed (unscaled) ``covs (K, 2, 2)``.
+
+        Returns the number of sources updated (0 for fewer than two estimates; non-finite steps are skipped).
+        """
+        k = len(sources)
+        if k < 2:
+            return 0
+        x = np.asarray(means, dtype=float).reshape(k, 2)
+        parts = self._parts(sources, covs)
+        c = parts.sum(axis=1)
+        infos = np.linalg.inv(c)
+        lam_others = infos.sum(axis=0)[None] - infos  # information of the fusion of the others
+        eta_others = np.einsum("kij,kj->i", infos, x)[None] - np.einsum("kij,kj->ki", infos, x)
+        p_others = np.linalg.inv(lam_others)
+        r = x - np.einsum("kij,kj->ki", p_others, eta_others)
+        s_inv = np.linalg.inv(c + p_others)
+        u = np.einsum("kij,kj->ki", s_inv, r)
+        g = np.einsum("ki,kaij,kj->ka", u, parts, u) - np.einsum("kij,kaji->ka", s_inv, parts)
+        steps: dict[str, np.ndarray] = {}
+        for src, gk in zip(sources, g, strict=True):
+            if np.all(np.isfinite(gk)):
+                steps[src] = steps.get(src, 0.0) + gk
+        for src, gk in steps.items():
+            old = self._log.get(src, np.zeros(2))
+            self._log[src] = np.clip(old + self.rate * gk - self.shrink * old, -self.max_log, self.max_log)
+            self._count[src] = self._count.get(src, 0) + 1
+        return len(steps)
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """Source -> ``(2,)`` current (major, minor) scales."""
+        return {s: np.exp(v) for s, v in self._log.items()}
+
+
 # --------------------------------------------------------------------------------------------------------------------
 # the fuser
 
@@ -364,6 +453,9 @@ class MapFuser:
       information sum, which would double-count them.
     * Variances: ``blend`` x learned accuracy (diagonal) + ``(1 - blend)`` x the estimate's own covariance.
     * After fusing, each source's residual against the fused result updates ``accuracy`` (bias-corrected).
+    * ``scale`` (optional ``CovarianceScale``): each estimate's own covariance is first multiplied by its source's
+      learnt scales, which the leave-one-out residuals update after each fusion. With two sources, use it with
+      ``blend=0``: ``accuracy`` cannot tell two sources apart, the scaled own covariances can.
 
     Bad estimates (wrong shape, non-finite, non-SPD covariance) are dropped and counted in ``rejected``.
     ``fuse`` returns None when nothing valid is left.
@@ -377,6 +469,7 @@ class MapFuser:
         blend: float = 0.5,
         prior_scale: float = 1.0,
         learn: bool = True,
+        scale: CovarianceScale | None = None,
     ):
         if mode not in ("map", "ci"):
             raise ValueError(f"mode must be 'map' or 'ci', not {mode!r}")
@@ -390,6 +483,7 @@ class MapFuser:
         self.blend = float(blend)
         self.prior_scale = float(prior_scale)
         self.learn = learn
+        self.scale = scale
         self.rejected = 0
         self.fused = 0
 
@@ -441,6 +535,9 @@ class MapFuser:
         k = len(good)
         sources = [e.source for e in good]
         learned = self.accuracy.variances(sources)  # (K, 2)
+        claimed = own
+        if self.scale is not None:
+            own = self.scale.apply(sources, own)
         covs = (1.0 - self.blend) * own
         covs[:, 0, 0] += self.blend * learned[:, 0]
         covs[:, 1, 1] += self.blend * learned[:, 1]
@@ -479,6 +576,8 @@ class MapFuser:
 
         if self.learn and k > 1:
             self._learn(sources, means, covs, gains, xy, cov)
+            if self.scale is not None:
+                self.scale.update(sources, means, claimed)
         self.fused += 1
         return FusedEstimate(xy=xy, cov=cov, weights=weights, n=k, t=max(float(e.t) for e in good))
 

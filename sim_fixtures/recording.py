@@ -11,6 +11,11 @@ Layout of a recording directory::
                                  "depth": {...same keys...} | null}}}
     frames/{tick:06d}/{robot}_{camera}.png   RGB (PNG, or .jpg when rgb_format="jpeg"), thermal (always PNG)
     frames/{tick:06d}/{robot}_depth.png      depth as 16-bit PNG of whole millimetres, 0 = invalid (NaN)
+    frames/{tick:06d}/{robot}_scan_{laser}.png   a laser sweep as a 1xN 16-bit PNG of whole millimetres, 0 = no return
+
+A robot entry whose bundle carries laser sweeps (``FrameBundle.scans``) also has
+``"scans": {laser: {"t", "info": LaserInfo fields, "file": {...same keys as files...}}}``; entries without
+it (and recordings made before scans existed) replay with no scans.
 
 ``tick`` in frames.jsonl (and in the folder names) is the 0-based sequence number of the written tick;
 each robot's own simulator tick is in its ``meta``. A crash leaves a readable prefix: files are written
@@ -40,10 +45,13 @@ import numpy as np
 from perception.frames import (
     CameraInfo,
     FrameBundle,
+    LaserScan,
     camera_info_from_dict,
     camera_info_to_dict,
     depth_from_mm_u16,
     depth_to_mm_u16,
+    laser_info_from_dict,
+    laser_info_to_dict,
 )
 
 FORMAT = "target-tracker-fixture"
@@ -230,6 +238,15 @@ class Recorder:
                     raise ValueError(f"{where} (robot {robot!r}): depth is not quantised to whole millimetres "
                                      "(pass it through perception.frames.quantise_depth_m)")
                 depth_mm[robot] = mm
+            for name, scan in b.scans.items():
+                _check_name("laser", name)
+                r = np.asarray(getattr(scan, "ranges", None))
+                if not isinstance(scan, LaserScan) or r.ndim != 1 or r.dtype.kind != "f" \
+                        or r.size != scan.info.n_beams:
+                    raise ValueError(f"{where} (robot {robot!r}): scan {name!r} must be a LaserScan with one float "
+                                     "range per beam")
+                if not np.array_equal(depth_from_mm_u16(depth_to_mm_u16(r)), r, equal_nan=True):
+                    raise ValueError(f"{where} (robot {robot!r}): scan {name!r} ranges are not whole millimetres")
         metas: dict[str, str] = {}
         for robot, b in bundles.items():
             try:
@@ -251,8 +268,13 @@ class Recorder:
             depth = None
             if robot in depth_mm:
                 depth = self._store(tick_dir, rel_dir, f"{robot}_{DEPTH_NAME}", depth_mm[robot], False)
+            scans = {name: {"t": scan.t, "info": laser_info_to_dict(scan.info),
+                            "file": self._store(tick_dir, rel_dir, f"{robot}_scan_{name}",
+                                                depth_to_mm_u16(np.asarray(scan.ranges))[None, :], False)}
+                     for name, scan in b.scans.items()}
+            extra = f',"scans":{_dumps(scans)}' if scans else ""
             robots_json.append(f'{json.dumps(robot)}:{{"meta":{metas[robot]},"files":{_dumps(files)},'
-                               f'"depth":{_dumps(depth)}}}')
+                               f'"depth":{_dumps(depth)}{extra}}}')
         # the meta is spliced in as already-serialised text so it is encoded exactly once
         self._index.write(f'{{"tick":{n},"robots":{{{",".join(robots_json)}}}}}\n')
         self._index.flush()
@@ -363,7 +385,7 @@ class ReplaySource:
         return count
 
     def _load_image(self, tick: int, robot: str, camera: str | None, entry: Any, is_depth: bool) -> np.ndarray:
-        label = DEPTH_NAME if is_depth else camera
+        label = DEPTH_NAME if camera is None else camera
         rel = entry.get("path") if isinstance(entry, dict) else None
         if not isinstance(rel, str) or not all(k in entry for k in ("crc32", "bytes")):
             raise self._err(f"has a malformed file entry {entry!r}", tick, INDEX, robot, label)
@@ -414,8 +436,18 @@ class ReplaySource:
             images = {cam: self._load_image(tick, robot, cam, e, False) for cam, e in r["files"].items()}
             d = r.get("depth")
             depth = None if d is None else depth_from_mm_u16(self._load_image(tick, robot, None, d, True))
+            scans = {}
+            for name, e in (r.get("scans") or {}).items():
+                if not isinstance(e, dict) or "file" not in e or "info" not in e:
+                    raise self._err(f"has a malformed scan entry {name!r}", tick, INDEX, robot, name)
+                mm = self._load_image(tick, robot, name, e["file"], True)
+                try:
+                    scans[name] = LaserScan(t=float(e["t"]), info=laser_info_from_dict(e["info"]),
+                                            ranges=depth_from_mm_u16(mm.reshape(-1)))
+                except (KeyError, TypeError, ValueError) as exc:
+                    raise self._err(f"has a malformed scan entry {name!r} ({exc})", tick, INDEX, robot, name) from exc
             try:
-                out[robot] = FrameBundle.from_meta(r["meta"], images, depth)
+                out[robot] = FrameBundle.from_meta(r["meta"], images, depth, scans)
             except (KeyError, TypeError, ValueError, AttributeError) as e:
                 raise self._err(f"has a malformed meta ({type(e).__name__}: {e})", tick, INDEX, robot) from e
         return out

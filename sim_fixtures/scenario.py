@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-SENSOR_KINDS = ("stereo", "stereo_ir", "omni_ir")
+CAMERA_KINDS = ("stereo", "stereo_ir", "omni_ir", "thermal", "rgb")
+SENSOR_KINDS = (*CAMERA_KINDS, "laser")
 SCENARIO_DIR = Path(__file__).parent / "scenarios"
 
 
@@ -100,6 +101,7 @@ class CameraSpec:
     motion_blur: bool = True
     xi: float = 0.95  # omni only: Mei mirror parameter
     elevation_deg: tuple[float, float] = (-55.0, 25.0)  # omni only: ring from inner to outer edge
+    temp_range_c: tuple[float, float] = (14.0, 44.0)  # thermal only: temperatures of grey levels 0 and 255
 
 
 STEREO_DEFAULT = CameraSpec(  # ZED-Mini-like
@@ -114,7 +116,30 @@ OMNI_IR_DEFAULT = CameraSpec(
     width=640, height=480, hfov_deg=360.0, mount_m=(0.0, 0.0, 0.75), noise_std=1.5,
     motion_blur=False, xi=0.95, elevation_deg=(-55.0, 25.0),
 )
-CAMERA_DEFAULTS = {"stereo": STEREO_DEFAULT, "stereo_ir": STEREO_IR_DEFAULT, "omni_ir": OMNI_IR_DEFAULT}
+THERMAL_DEFAULT = CameraSpec(  # FLIR-A325-like: 320x240, 25 x 19 degrees, radiometric range wide enough for radiators
+    width=320, height=240, hfov_deg=25.0, mount_m=(0.10, 0.0, 0.60), max_range_m=30.0, min_range_m=0.4,
+    noise_std=0.5, motion_blur=False, temp_range_c=(0.0, 100.0),
+)
+RGB_DEFAULT = CameraSpec(  # a single colour camera (the thesis's visible-spectrum object camera), no depth
+    width=480, height=360, hfov_deg=80.0, mount_m=(0.10, 0.05, 0.65), noise_std=2.0,
+)
+CAMERA_DEFAULTS = {"stereo": STEREO_DEFAULT, "stereo_ir": STEREO_IR_DEFAULT, "omni_ir": OMNI_IR_DEFAULT,
+                   "thermal": THERMAL_DEFAULT, "rgb": RGB_DEFAULT}
+
+
+@dataclass(frozen=True)
+class LaserSpec:
+    """A 2-D laser range finder; the defaults are a Hokuyo UTM-30LX (270 degrees in 0.25 degree steps,
+    0.1 to 30 m, 40 Hz, +-30 mm up to 10 m)."""
+
+    fov_deg: float = 270.0
+    resolution_deg: float = 0.25
+    min_range_m: float = 0.1
+    max_range_m: float = 30.0
+    range_noise_m: float = 0.01  # 1-sigma Gaussian range noise (returns are then rounded to whole millimetres)
+    rate_hz: float = 40.0
+    mount_m: tuple[float, float, float] = (0.12, 0.0, 0.20)  # scan centre in the body frame
+    yaw_deg: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -133,11 +158,15 @@ class RobotNoise:
 class RobotSpec:
     name: str
     start_pose: tuple[float, float, float]
-    sensors: tuple[str, ...] = ("stereo",)
+    sensors: tuple[str, ...] = ("stereo",)  # any of SENSOR_KINDS
     cameras: dict[str, CameraSpec] = field(default_factory=dict)  # kind -> spec, defaults filled in
     noise: RobotNoise = field(default_factory=RobotNoise)
     radius_m: float = 0.19  # footprint for collisions and rendering (Robotino: 370 mm diameter)
     commands: tuple[tuple[float, float, float, float], ...] = ()  # (t_s, vx, vy, wz) steps
+    laser: LaserSpec | None = None  # set when "laser" is in sensors
+    # route for a waypoint follower (``target-tracker map``): [x, y] or [x, y, theta] (radians, the heading to reach)
+    waypoints_m: tuple[tuple[float, ...], ...] = ()
+    waypoint_speed_mps: float = 0.3
 
 
 @dataclass(frozen=True)
@@ -202,11 +231,16 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "scenario") -> Scenari
     robots = []
     for r in raw["robots"]:
         sensors = tuple(r.get("sensors", ["stereo"]))
-        cams = {kind: _camera(kind, r.get(kind, {})) for kind in sensors}
+        cams = {kind: _camera(kind, r.get(kind, {})) for kind in sensors if kind in CAMERA_DEFAULTS}
+        laser = None
+        if "laser" in sensors:
+            laser = LaserSpec(**{k: (_tuple(v) if isinstance(v, list) else v) for k, v in r.get("laser", {}).items()})
         robots.append(RobotSpec(
             name=r["name"], start_pose=_tuple(r["start_pose"]), sensors=sensors, cameras=cams,
             noise=RobotNoise(**r.get("noise", {})), radius_m=r.get("radius_m", 0.19),
-            commands=tuple(_tuple(c) for c in r.get("commands", [])),
+            commands=tuple(_tuple(c) for c in r.get("commands", [])), laser=laser,
+            waypoints_m=tuple(tuple(float(c) for c in w) for w in r.get("waypoints_m", [])),
+            waypoint_speed_mps=float(r.get("waypoint_speed_mps", 0.3)),
         ))
     return Scenario(
         name=raw["name"], seed=int(raw["seed"]), duration_s=float(raw["duration_s"]),

@@ -1,4 +1,4 @@
-"""Simulated cameras: stereo RGB with depth, thermal stereo, omnidirectional thermal ring.
+"""Simulated cameras: stereo RGB with depth, thermal stereo, omnidirectional thermal ring, a single thermal camera.
 
 Each camera owns a :class:`~sim_fixtures.render.GridRenderer` and turns its buffers into what a
 real sensor delivers: a BGR or grey image with exposure changes, vignetting, noise and motion
@@ -9,8 +9,9 @@ of every person and robot in view, measured on the rendered pixels.
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -36,6 +37,8 @@ class SceneTables:
     atlas: np.ndarray  # (materials * TEX * TEX,) uint32: BGRA texels packed, so one gather fetches a colour
     thermal_atlas: np.ndarray  # (materials * TEX * TEX,) uint8 grey levels: temperature plus texture detail
     actor_ranges: list[tuple[str, str, int, int]]  # (actor name, kind, first id, one past last id)
+    # thermal atlases of cameras whose radiometric range is not THERMAL_RANGE_C, keyed by (coldest, hottest) degC
+    thermal_by_range: dict[tuple[float, float], np.ndarray] = field(default_factory=dict)
 
 
 class SimCamera:
@@ -87,7 +90,9 @@ class SimCamera:
 
     def _thermal_grey(self, buf: Buffers, tables: SceneTables) -> np.ndarray:
         idx = texel_index(buf, self.renderer.grid, tables.mat_of_obj, TEX, TEXELS_PER_M)
-        return np.take(tables.thermal_atlas, idx)
+        rng = self.info.temp_range_c
+        atlas = tables.thermal_atlas if rng is None else tables.thermal_by_range.get(tuple(rng), tables.thermal_atlas)
+        return np.take(atlas, idx)
 
     def _shade_thermal(self, buf: Buffers, tables: SceneTables, pick: int) -> np.ndarray:
         grey = cv2.GaussianBlur(self._thermal_grey(buf, tables), (5, 5), 1.1)
@@ -178,12 +183,25 @@ class OmniSimCamera(SimCamera):
         return img, None, boxes
 
 
+def thermal_grey_levels(temps_c: np.ndarray, temp_range_c: tuple[float, float] = THERMAL_RANGE_C) -> np.ndarray:
+    """The radiometric mapping of the simulated thermal cameras: degC to grey levels, linear, clipped to 0..255."""
+    lo, hi = temp_range_c
+    return np.clip((np.asarray(temps_c, dtype=np.float32) - lo) * (255.0 / (hi - lo)), 0, 255)
+
+
 def make_cameras(kind: str, spec: CameraSpec, room, ceiling_z: float, light: Light, rng: np.random.Generator
                  ) -> list[SimCamera]:
     """The cameras one sensor kind contributes: stereo -> left/right (+depth), stereo_ir -> ir_left/ir_right,
-    omni_ir -> omni."""
+    omni_ir -> omni, thermal -> thermal (a single perspective thermal camera), rgb -> rgb (one colour camera)."""
     yaw = math.radians(spec.yaw_deg)
     mx, my, mz = spec.mount_m
+    if kind in ("thermal", "rgb"):
+        model = PinholeCamera.from_hfov(spec.width, spec.height, spec.hfov_deg)
+        info = model.info(kind, (mx, my, mz), yaw, "thermal" if kind == "thermal" else "rgb")
+        if kind == "thermal":
+            info = dataclasses.replace(info, temp_range_c=tuple(float(v) for v in spec.temp_range_c))
+        grid = PinholeGrid(model.width, model.height, model.fx, model.fy, model.cx, model.cy, yaw)
+        return [SimCamera(info, spec, GridRenderer(grid, mz, room, ceiling_z, light), rng)]
     if kind in ("stereo", "stereo_ir"):
         model = PinholeCamera.from_hfov(spec.width, spec.height, spec.hfov_deg)
         modality = "rgb" if kind == "stereo" else "thermal"
@@ -193,6 +211,8 @@ def make_cameras(kind: str, spec: CameraSpec, room, ceiling_z: float, light: Lig
         for i, name in enumerate(names):
             mount = (mx + i * spec.baseline_m * right_dir[0], my + i * spec.baseline_m * right_dir[1], mz)
             info = model.info(name, mount, yaw, modality, has_depth=(kind == "stereo" and i == 0))
+            if modality == "thermal":
+                info = dataclasses.replace(info, temp_range_c=tuple(float(v) for v in spec.temp_range_c))
             grid = PinholeGrid(model.width, model.height, model.fx, model.fy, model.cx, model.cy, yaw)
             cams.append(SimCamera(info, spec, GridRenderer(grid, mz, room, ceiling_z, light), rng, spec.baseline_m))
         return cams
@@ -206,6 +226,7 @@ def make_cameras(kind: str, spec: CameraSpec, room, ceiling_z: float, light: Lig
         elevations = np.arcsin(np.clip(-rays[:, 2], -1, 1))
         n_cols = 1024
         grid = PanoramaGrid(n_cols, elevations, yaw)
-        info = model.info("omni", (mx, my, mz), yaw)
+        info = dataclasses.replace(model.info("omni", (mx, my, mz), yaw),
+                                   temp_range_c=tuple(float(v) for v in spec.temp_range_c))
         return [OmniSimCamera(info, spec, GridRenderer(grid, mz, room, ceiling_z, light), rng, model, r_in, r_out)]
     raise ValueError(f"unknown sensor kind {kind!r}")

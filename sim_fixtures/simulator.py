@@ -18,12 +18,22 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-from perception.frames import ActorTruth, CameraInfo, FrameBundle, ImuSample, MarkerPose, Odometry, Truth
+from perception.frames import (
+    ActorTruth,
+    CameraInfo,
+    FrameBundle,
+    ImuSample,
+    LaserInfo,
+    MarkerPose,
+    Odometry,
+    Truth,
+)
 from sim_fixtures.kinematics import HolonomicGeometry, HolonomicRobot, Imu, MarkerLocalizer
 from sim_fixtures.kinematics import Odometry as OdometryIntegrator
+from sim_fixtures.laser import SimLaser
 from sim_fixtures.render import Light, Prim
 from sim_fixtures.scenario import Actor, RobotSpec, Scenario
-from sim_fixtures.sensors import THERMAL_RANGE_C, SceneTables, SimCamera, make_cameras
+from sim_fixtures.sensors import THERMAL_RANGE_C, SceneTables, SimCamera, make_cameras, thermal_grey_levels
 from sim_fixtures.textures import make_texture
 from sim_fixtures.world import (
     Body,
@@ -73,6 +83,7 @@ class SimRobot:
         self.imu_sample = (0.0, 0.0, 0.0)
         self.collisions: tuple[str, ...] = ()
         self.marker_fix: np.ndarray | None = None
+        self.laser: SimLaser | None = None
 
     def scripted_command(self, t: float) -> Command:
         cmd: Command = (0.0, 0.0, 0.0)
@@ -105,9 +116,12 @@ class Simulator:
         for j, rs in enumerate(scenario.robots):
             body = Body("robot", len(self.actors) + j, self.table, rng_bodies, world.ambient_c, None, name=rs.name)
             rng_cam = np.random.default_rng(cam_seeds[j])
-            cams = [c for kind in rs.sensors
+            cams = [c for kind in rs.sensors if kind in rs.cameras
                     for c in make_cameras(kind, rs.cameras[kind], room, world.wall_height_m, light, rng_cam)]
             self.robots[rs.name] = SimRobot(rs, body, cams, robot_seeds[j])
+            if rs.laser is not None:  # its own generator (a 4th child of the robot's seed): other draws unchanged
+                rng_laser = np.random.default_rng(robot_seeds[j].spawn(1)[0])
+                self.robots[rs.name].laser = SimLaser(rs.laser, room, world.wall_height_m, rng_laser)
         self.tables = self._tables(rng_world)
         self.rng_ticks = np.random.default_rng(s_ticks)
         lighting = world.lighting
@@ -124,19 +138,27 @@ class Simulator:
         detail = np.clip((grey - mean) / (mean + 1e-3) * 4.0, -1.0, 1.0)  # texture contrast, -1..1
         temps = np.array([m.temperature_c for m in t.materials], dtype=np.float32)[:, None, None]
         amps = np.array([m.thermal_texture_c for m in t.materials], dtype=np.float32)[:, None, None]
-        lo, hi = THERMAL_RANGE_C
-        thermal = np.clip((temps + amps * detail - lo) * (255.0 / (hi - lo)), 0, 255)
+        surface_c = temps + amps * detail
+        thermal = thermal_grey_levels(surface_c, THERMAL_RANGE_C)
         ranges = [(a.name, a.body.kind, *a.body.id_range) for a in self.actors]
         ranges += [(name, "robot", *r.body.id_range) for name, r in self.robots.items()]
+        other_ranges = {tuple(c.info.temp_range_c) for r in self.robots.values() for c in r.cameras
+                        if c.info.temp_range_c is not None and tuple(c.info.temp_range_c) != THERMAL_RANGE_C}
         return SceneTables(
             mat_of_obj=np.array(t.obj_material, dtype=np.int16),
             temp_of_obj=np.array([t.materials[m].temperature_c for m in t.obj_material], dtype=np.float32),
             atlas=_pack_bgra(atlas), thermal_atlas=np.rint(thermal).astype(np.uint8).reshape(-1),
             actor_ranges=ranges,
+            thermal_by_range={rng: np.rint(thermal_grey_levels(surface_c, rng)).astype(np.uint8).reshape(-1)
+                              for rng in sorted(other_ranges)},
         )
 
     def camera_infos(self) -> dict[str, dict[str, CameraInfo]]:
         return {name: {c.info.name: c.info for c in r.cameras} for name, r in self.robots.items()}
+
+    def laser_infos(self) -> dict[str, dict[str, LaserInfo]]:
+        """Robot name -> laser name -> LaserInfo, for the robots that carry a laser."""
+        return {name: {r.laser.info.name: r.laser.info} for name, r in self.robots.items() if r.laser is not None}
 
     @property
     def done(self) -> bool:
@@ -245,15 +267,20 @@ class Simulator:
             x, y, th = (float(v) for v in r.drive.pose)
             v = r.drive.velocity_body
             actors[name] = ActorTruth("robot", x, y, th, float(math.hypot(v[0], v[1])))
-        all_prims = self.scene_prims() if self.render_enabled else []
+        lasers = any(r.laser is not None for r in self.robots.values())
+        all_prims = self.scene_prims() if self.render_enabled or lasers else []
         gain = self._gain()
         out = {}
         for name, r in self.robots.items():
             pose = tuple(float(v) for v in r.drive.pose)
-            images, boxes, depth = {}, {}, None
+            images, boxes, depth, scans = {}, {}, None, {}
+            own = set(range(*r.body.id_range))
+            prims = [p for p in all_prims if p.obj not in own]
+            if r.laser is not None:  # scans come with or without rendering: they are cheap
+                scan = r.laser.scan(prims, pose, self.t)
+                if scan is not None:
+                    scans[r.laser.info.name] = scan
             if self.render_enabled:
-                own = set(range(*r.body.id_range))
-                prims = [p for p in all_prims if p.obj not in own]
                 yaw_rate = float(r.drive.velocity_body[2])
                 for cam in r.cameras:
                     pick = int(self.rng_ticks.integers(0, 1 << 30)) % len(cam.noise)
@@ -272,6 +299,7 @@ class Simulator:
                 imu=ImuSample(*(float(v) for v in r.imu_sample)),
                 marker=None if fix is None else MarkerPose(float(fix[0]), float(fix[1]), float(fix[2])),
                 truth=Truth(pose, {k: v for k, v in actors.items() if k != name}, boxes, r.collisions),
+                scans=scans,
             )
         return out
 

@@ -27,9 +27,11 @@ from typing import Any
 
 from sim_fixtures.scenario import (
     CAMERA_DEFAULTS,
+    CAMERA_KINDS,
     SENSOR_KINDS,
     Actor,
     CameraSpec,
+    LaserSpec,
     Lighting,
     Obstacle,
     RobotNoise,
@@ -344,16 +346,19 @@ def _check_actor(v: Any, path: str) -> list[str]:
 
 def _camera_check(kind: str) -> Check:
     pinhole = kind != "omni_ir"
+    pair = kind in ("stereo", "stereo_ir")
     schema, _ = _schema(CameraSpec, {
         "width": _num(gt=0, integer=True, unit="px"), "height": _num(gt=0, integer=True, unit="px"),
         "hfov_deg": _num(gt=0, lt=180, unit="deg", note="a pinhole camera cannot see 180 deg or more") if pinhole
         else _num(gt=0, le=360, unit="deg"),
         "mount_m": _vec(3, "mount position [x, y, z] in the body frame, metres"),
         "yaw_deg": _num(),
-        "baseline_m": _num(gt=0, unit="m", note="a stereo pair needs two separated cameras") if pinhole else _NONNEG,
+        "baseline_m": _num(gt=0, unit="m", note="a stereo pair needs two separated cameras") if pair else _NONNEG,
         "max_range_m": _POS, "min_range_m": _NONNEG, "disparity_noise_px": _NONNEG, "noise_std": _NONNEG,
         "motion_blur": _bool, "xi": _NONNEG,
         "elevation_deg": _vec(2, "[inner, outer] elevation in degrees", _num(ge=-90, le=90, unit="deg")),
+        "temp_range_c": _vec(2, "[coldest, hottest] temperature in degC of grey levels 0 and 255",
+                             _num(gt=-273.15, unit="degC")),
     }, all_optional=True)
     default = CAMERA_DEFAULTS[kind]
 
@@ -369,9 +374,44 @@ def _camera_check(kind: str) -> Check:
         if el is not None and not schema["elevation_deg"](el, "") and el[0] >= el[1]:
             out.append(f"{_join(path, 'elevation_deg')}: inner edge ({_g(el[0])} deg) must be below "
                        f"the outer edge ({_g(el[1])} deg)")
+        tr = v.get("temp_range_c")
+        if tr is not None and not schema["temp_range_c"](tr, "") and tr[0] >= tr[1]:
+            out.append(f"{_join(path, 'temp_range_c')}: the coldest temperature ({_g(tr[0])} degC) must be below "
+                       f"the hottest ({_g(tr[1])} degC)")
         return out
 
     return check
+
+
+_LASER, _ = _schema(LaserSpec, {
+    "fov_deg": _num(gt=0, le=360, unit="deg"), "resolution_deg": _num(gt=0, le=10, unit="deg"),
+    "min_range_m": _NONNEG, "max_range_m": _POS, "range_noise_m": _NONNEG, "rate_hz": _num(gt=0, unit="Hz"),
+    "mount_m": _vec(3, "mount position [x, y, z] in the body frame, metres"), "yaw_deg": _num(),
+}, all_optional=True)
+_LASER_DEFAULT = LaserSpec()
+
+
+def _check_laser(v: Any, path: str) -> list[str]:
+    out: list[str] = []
+    if not _table(v, path, _LASER, [], "a table of laser settings", out):
+        return out
+    lo = v.get("min_range_m", _LASER_DEFAULT.min_range_m)
+    hi = v.get("max_range_m", _LASER_DEFAULT.max_range_m)
+    if not _NONNEG(lo, "") and not _POS(hi, "") and lo >= hi:
+        out.append(f"{path}: min_range_m ({_g(lo)}) must be below max_range_m ({_g(hi)})")
+    fov, res = v.get("fov_deg", _LASER_DEFAULT.fov_deg), v.get("resolution_deg", _LASER_DEFAULT.resolution_deg)
+    if not _LASER["fov_deg"](fov, "") and not _LASER["resolution_deg"](res, "") and fov / res > 20000:
+        out.append(f"{path}: {_g(fov)} deg in steps of {_g(res)} deg is {fov / res:.0f} beams; at most 20000")
+    return out
+
+
+def _check_robot_waypoint(v: Any, path: str) -> list[str]:
+    if not _is_list(v) or len(v) not in (2, 3):
+        return [f"{path}: expected a waypoint [x, y] or [x, y, theta] (metres, radians), got {_given(v)}"]
+    out: list[str] = []
+    for i, x in enumerate(v):
+        out += _num()(x, f"{path}[{i}]")
+    return out
 
 
 def _check_sensors(v: Any, path: str) -> list[str]:
@@ -425,7 +465,10 @@ _ROBOT, _ROBOT_REQ = _schema(RobotSpec, {
     "noise": lambda v, p: _sub(v, p, _NOISE, [], "a table of noise settings"),
     "radius_m": _POS,
     "commands": _check_commands,
-}, drop=("cameras",), extra={k: _camera_check(k) for k in SENSOR_KINDS})
+    "laser": _check_laser,
+    "waypoints_m": _array_of(_check_robot_waypoint, "waypoints [x, y] or [x, y, theta]"),
+    "waypoint_speed_mps": _num(gt=0, le=3, unit="m/s"),
+}, drop=("cameras",), extra={k: _camera_check(k) for k in CAMERA_KINDS})
 _DEFAULT_SENSORS = list(next(f.default for f in fields(RobotSpec) if f.name == "sensors"))
 _DEFAULT_RADIUS = float(next(f.default for f in fields(RobotSpec) if f.name == "radius_m"))
 
@@ -439,7 +482,8 @@ def _check_robot(v: Any, path: str) -> list[str]:
         listed = f"{list(sensors)}" + ("" if "sensors" in v else " (the default)")
         for kind in SENSOR_KINDS:
             if kind in v and kind not in sensors:
-                out.append(f"{_join(path, kind)}: settings for the '{kind}' camera, but this robot's sensors are "
+                what = "camera" if kind in CAMERA_KINDS else "sensor"
+                out.append(f"{_join(path, kind)}: settings for the '{kind}' {what}, but this robot's sensors are "
                            f"{listed}; add '{kind}' to sensors or remove this table")
     return out
 
@@ -555,12 +599,31 @@ def _geometry(raw: dict[str, Any], out: list[str]) -> None:
                 label = f" '{o['name']}'" if isinstance(o.get("name"), str) and o.get("name") else ""
                 out.append(f"{p}: robot '{name}' starts inside obstacle {k}{label} ({o['kind']} at "
                            f"{_pt(o['center_m'])}): its footprint (radius {_b(radius)} m) overlaps it")
+        _check_route(r, i, name, radius, inside, obstacles, room, out)
         for j, other, ox, oy, orad in placed:
             d = math.hypot(x - ox, y - oy)
             if d < radius + orad - _EPS:
                 out.append(f"{p}: robot '{name}' overlaps robot '{other}' (robots[{j}]): their centres are "
                            f"{_b(d)} m apart but their footprints need {_b(radius + orad)} m")
         placed.append((i, name, x, y, radius))
+
+
+def _check_route(r: dict[str, Any], i: int, name: str, radius: float, inside: Callable[..., bool],
+                 obstacles: list[tuple[int, dict[str, Any]]], room: str, out: list[str]) -> None:
+    """Waypoints of a robot's route must leave its footprint clear of the walls and the obstacles."""
+    route = r.get("waypoints_m")
+    if not _is_list(route) or _ROBOT["waypoints_m"](route, ""):
+        return
+    for j, w in enumerate(route):
+        p = f"robots[{i}].waypoints_m[{j}]"
+        x, y = float(w[0]), float(w[1])
+        if not inside(x, y, radius):
+            out.append(f"{p}: {_pt((x, y))} puts robot '{name}' (radius {_b(radius)} m) into the walls of {room}")
+            continue
+        for k, o in obstacles:
+            if _circle_clearance(x, y, o) < radius - _EPS:
+                out.append(f"{p}: {_pt((x, y))} puts robot '{name}' inside obstacle {k} ({o['kind']} at "
+                           f"{_pt(o['center_m'])})")
 
 
 def _unique_names(raw: dict[str, Any], out: list[str]) -> None:

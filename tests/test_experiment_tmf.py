@@ -1,4 +1,5 @@
-"""TMF experiment (Tables IV, V, VII) on the first 130 ticks of tmf_two_robots (all three static ranges)."""
+"""TMF experiment (Tables IV, V, VII): the first 130 ticks of tmf_two_robots (long and medium range whole, the
+start of close range), and the full run (slow) for close range and the occlusion."""
 
 from __future__ import annotations
 
@@ -6,9 +7,11 @@ import argparse
 import json
 import math
 
+import numpy as np
 import pytest
 
 from app import experiment_tmf as tmf
+from perception.triangulation import pixel_ray
 
 N_TICKS = 130  # long range (1701 mm) on ticks 0-50, medium (1300 mm) ~60-110, close (762 mm) from ~119
 
@@ -16,6 +19,11 @@ N_TICKS = 130  # long range (1701 mm) on ticks 0-50, medium (1300 mm) ~60-110, c
 @pytest.fixture(scope="module")
 def result() -> dict:
     return tmf.run_experiment(max_ticks=N_TICKS, progress=False)
+
+
+@pytest.fixture(scope="module")
+def full() -> dict:
+    return tmf.run_experiment(progress=False)
 
 
 def _finite_or_none(v) -> bool:
@@ -50,6 +58,57 @@ def test_range_errors(result, name):
     assert e["average_mm"] <= hi + 1e-9
 
 
+def test_long_and_medium_range_map(result):
+    """The first 130 ticks hold the whole long and medium static phases (the full run's figures there)."""
+    long, medium = result["ranges"]["long"], result["ranges"]["medium"]
+    assert result["goals"]["map_below_both_long"]
+    assert long["map_mm"] < 0.5 * min(long["stereo_mm"], long["od_fusion_mm"])
+    assert long["map_pos_mm"] < min(long["stereo_pos_mm"], long["od_fusion_pos_mm"])
+    # the ring ray through the middle of the legs' azimuths (the silhouette's median azimuth, off by the perspective
+    # of the deep torso, gave 15.7 and 4.1 mm): 5.9 and 1.5 mm
+    assert long["od_fusion_mm"] < 9.0 and medium["od_fusion_mm"] < 3.0
+    # medium: the O-D fusion is far better than its claimed covariance (RAY_SIGMA_PX), so MAP leans on stereo
+    assert medium["map_mm"] < medium["stereo_mm"]
+
+
+def test_claimed_covariances_are_honest(result):
+    """NEES (truth for scoring only): neither the O-D fusion's first-order covariance at long range nor the fused MAP
+    covariance is overconfident. The O-D one is conservative (NEES 0.13): RAY_SIGMA_PX (2 px) is over twice the
+    ring centre's bearing error (0.2-0.3 degrees, 0.6-0.9 px at the person's ring radius)."""
+    long = result["ranges"]["long"]
+    assert 0.05 < long["od_fusion_nees"] < 3.0
+    for name in ("long", "medium"):
+        assert result["ranges"][name]["map_nees"] < 2.0
+
+
+@pytest.mark.slow
+def test_full_run_close_range_and_occlusion(full):
+    """Close range: stereo alone (2.9 mm) and O-D fusion (8.4 mm: the legs' silhouette is still 0.3 degrees off the
+    person's bearing) err on the same side in depth, so no convex blend of the two beats stereo on the distance
+    error; MAP must weight stereo heavily and beat both in 2-D."""
+    close = full["ranges"]["close"]
+    assert close["n"] >= 40
+    assert close["od_fusion_mm"] < 12.0  # 19.7 mm with the silhouette's median azimuth
+    assert close["map_mm"] < close["od_fusion_mm"] and close["map_mm"] < close["average_mm"]
+    assert close["map_mm"] < 2.0 * close["stereo_mm"]
+    assert close["map_pos_mm"] < min(close["stereo_pos_mm"], close["od_fusion_pos_mm"])
+    assert set(full["goals"]) == {
+        "map_below_both_close",
+        "map_below_both_medium",
+        "map_below_both_long",
+        "weighted_at_or_below_better_single",
+    }
+    # Table V: the pole hides half of the person from ir_right; stereo features drop, the O-D weight rises
+    occ = full["occlusion"]
+    assert occ["n"] >= 100 and occ["both"]["n"] >= 100
+    # the O-D fusion (8.2 mm; 19.9 mm with the silhouette's median azimuth) is now well below stereo (33 mm) and
+    # the eq. 6 blend (11.4 mm) sits between them: it was below both only while their errors had opposite signs
+    assert occ["od_fusion_mm"] < 12.0
+    assert occ["weighted_mm"] < occ["stereo_mm"]
+    assert occ["both"]["weighted_mm"] < occ["both"]["stereo_mm"]
+    assert occ["avg_features_stereo"] < occ["avg_features_od"] and occ["mean_w_od"] > 0.6
+
+
 def test_cli_json(capsys):
     p = argparse.ArgumentParser()
     tmf.add_arguments(p)
@@ -70,3 +129,48 @@ def test_cli_rejects_bad_ticks(capsys):
 def test_tables_text(result):
     text = tmf.format_tables(result)
     assert "Table V" in text and "long" in text and "75.9" in text
+
+
+def _median_azimuth_centre(image, box, info) -> tuple[float, float]:
+    """The ring centre used before: the warm pixels' median azimuth (the silhouette's angular middle)."""
+    xs, ys = tmf._warm_pixels(image, box)
+    dx, dy = xs - info.cx, ys - info.cy
+    ref = math.atan2(float(dy.mean()), float(dx.mean()))
+    a = ref + float(np.median(np.angle(np.exp(1j * (np.arctan2(dy, dx) - ref)))))
+    r = float(np.median(np.hypot(dx, dy)))
+    return info.cx + r * math.cos(a), info.cy + r * math.sin(a)
+
+
+def test_ring_centre_bearing_on_rendered_person():
+    """Truth for scoring only. The person's silhouette in the ring image is not centred on the person's bearing: the
+    near end of a body deep along the line of sight subtends more angle (0.6 degrees at long and close range here,
+    the cause of the O-D fusion's ~16-20 mm errors). The legs' azimuth middle is off by less, with or without gait,
+    and other warm things in the box (the stereo robot at close range) stay out."""
+    from sim_fixtures.scenario import load_scenario
+    from sim_fixtures.simulator import Simulator
+
+    sim = Simulator(load_scenario(tmf.SCENARIO))
+    info = sim.camera_infos()["omni_ir"]["omni"]
+    poses = {name: tuple(r.spec.start_pose) for name, r in sim.robots.items()}
+    rng = np.random.default_rng(7)
+    places = [(2.751, 3.0, math.pi, False), (2.35, 3.0, math.pi, False), (1.812, 3.0, math.pi, False)]
+    n = 7
+    xs, ys = rng.uniform(1.8, 4.5, n), rng.uniform(2.2, 4.5, n)
+    draws = (xs, ys, rng.uniform(-math.pi, math.pi, n), rng.integers(0, 2, n))
+    places += [(x, y, h, bool(m)) for x, y, h, m in zip(*draws, strict=True)]
+    errs: dict[str, list[float]] = {"legs": [], "median": []}
+    for x, y, heading, moving in places:
+        bundle = sim.render_view(poses, {"target": (x, y, heading, moving, 0.4)})["omni_ir"]
+        truth = next(b for b in bundle.truth.boxes["omni"] if b.actor == "target")
+        assert truth.box is not None and truth.visible_fraction > 0.9
+        for name, fn in (("legs", tmf.person_centre), ("median", _median_azimuth_centre)):
+            u, v = fn(bundle.images["omni"], truth.box, info)
+            ray = pixel_ray(u, v, info, bundle.truth.robot_pose)
+            true = math.atan2(y - ray.origin[1], x - ray.origin[0])
+            bearing = math.atan2(ray.direction[1], ray.direction[0])
+            errs[name].append(math.degrees(math.remainder(bearing - true, 2 * math.pi)))
+    legs, median = np.abs(errs["legs"]), np.abs(errs["median"])
+    assert median[0] > 0.45 and median[2] > 0.45  # the perspective bias at the long and close static ranges
+    assert legs[:3].max() < 0.4  # the static ranges: 0.23, 0.09, 0.30
+    assert legs.max() < 1.0  # mid-stride the legs are 0.3 m apart along the walk: up to ~0.7 degrees
+    assert np.sqrt(np.mean(legs**2)) < 0.7 * np.sqrt(np.mean(median**2))  # 0.29 against 0.56 degrees here

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import shutil
 import socket
-import statistics
 import subprocess
 import time
 from pathlib import Path
@@ -44,7 +43,7 @@ def raw(**overrides) -> bytes:
 def test_round_trip_and_compact_json():
     m = msg(target="person-3")
     data = m.encode()
-    assert b" " not in data and json.loads(data)["version"] == VERSION == 1
+    assert b" " not in data and json.loads(data)["version"] == VERSION == 2
     back = decode(data, now=NOW)
     assert back == m and back.target == "person-3"
     assert decode(raw(target=KeyError), now=NOW).target == "target"  # target defaults
@@ -74,7 +73,15 @@ def test_to_estimate_gives_sensor_estimate():
     (raw(cov=[[1.0, 0.0]]), "schema"),
     (raw(cov=[[1.0, 0.0], [0.0, "1"]]), "schema"),
     (raw(extra=1), "schema"),
-    (raw(version=2), "version"),
+    (raw(version=3), "version"),
+    (raw(mean=KeyError), "schema"),
+    (raw(mean=KeyError, cov=KeyError), "schema"),
+    (raw(ray={"origin": [0, 0, 0]}), "schema"),
+    (raw(ray={"origin": [0, 0, 0], "direction": [0, 0, 0]}), "schema"),
+    (raw(ray={"origin": [0, 0, 0], "direction": [1, 0]}), "schema"),
+    (raw(pose=[1.0, 2.0]), "schema"),
+    (raw(pose=[1.0, 2.0, "x"]), "schema"),
+    (raw(version=1, pose=[1.0, 2.0, 0.0]), "schema"),
     (raw(version="1"), "schema"),
     (raw().replace(b"1.5", b"NaN"), "non_finite"),
     (raw().replace(b"1.5", b"Infinity"), "non_finite"),
@@ -90,6 +97,22 @@ def test_decode_rejects_with_reason(data, reason):
     with pytest.raises(MessageError) as info:
         decode(data, now=NOW, max_age_s=2.0, max_future_s=0.5, max_bytes=4096)
     assert info.value.reason == reason in REASONS
+
+
+def test_version_2_rays_and_poses_round_trip_and_version_1_still_decodes():
+    bearing = EstimateMessage(robot="omni", t=NOW, sensor="omni_ir", ray=((1.0, 2.0, 0.75), (0.0, 1.0, -0.1)),
+                              pose=(1.0, 2.0, 1.57))
+    back = decode(bearing.encode(), now=NOW)
+    assert back == bearing and not back.has_estimate and back.ray[1] == (0.0, 1.0, -0.1)
+    heartbeat = EstimateMessage(robot="r2", t=NOW, sensor="stereo", pose=(0.0, 0.0, 0.0))
+    assert decode(heartbeat.encode(), now=NOW).pose == (0.0, 0.0, 0.0)
+    v1 = {"version": 1, "robot": "old", "t": NOW, "sensor": "thermal", "mean": [1.0, 2.0],
+          "cov": [[1.0, 0.0], [0.0, 1.0]]}
+    assert decode(json.dumps(v1).encode(), now=NOW).mean == (1.0, 2.0)
+    with pytest.raises(MessageError, match="at least one"):
+        EstimateMessage(robot="r", t=NOW, sensor="s")
+    with pytest.raises(ValueError, match="no estimate"):
+        bearing.to_estimate()
 
 
 def test_decode_limits_are_parameters():
@@ -401,62 +424,7 @@ def test_zenoh_mtls_rogue_with_fleet_root_but_foreign_cert(pki):
         a.close()
 
 
-# ---------------------------------------------------------------- measurements (printed, never asserted on time)
-
-
-def test_zenoh_round_trip_and_rate(capsys):
-    pytest.importorskip("zenoh")
-    from app.transport.zenoh_transport import ZenohTransport
-
-    pa = free_port()
-    a = ZenohTransport("a", listen=[f"tcp/127.0.0.1:{pa}"], queue_len=200_000)
-    b = ZenohTransport("b", connect=[f"tcp/127.0.0.1:{pa}"], queue_len=200_000)
-    try:
-        assert wait_for(lambda: a.peers_alive(0) == {"b"} and b.peers_alive(0) == {"a"})
-        rtts: list[float] = []
-        busy: list[float] = []
-        for i in range(1000):  # first 500 with wait(), then 500 busy-polling (GIL-starved) for comparison
-            t0 = time.perf_counter()
-            deadline = t0 + 1.0
-            a.publish(msg("a", t=time.time(), mean=[float(i), 0.0]))
-            got: list[EstimateMessage] = []
-            while not got and time.perf_counter() < deadline:
-                if i < 500:
-                    b.wait(0.1)
-                got = b.poll()
-            if not got:
-                continue
-            b.publish(msg("b", t=time.time(), mean=got[0].mean))
-            back: list[EstimateMessage] = []
-            while not back and time.perf_counter() < deadline:
-                if i < 500:
-                    a.wait(0.1)
-                back = a.poll()
-            if back:
-                (rtts if i < 500 else busy).append(time.perf_counter() - t0)
-        assert len(rtts) >= 450
-        busy_ms = np.array(busy) * 1e3
-        rtts_ms = np.array(rtts) * 1e3
-        n, t0 = 20_000, time.perf_counter()
-        for i in range(n):
-            a.publish(msg("a", t=time.time(), mean=[float(i), 0.0]))
-        t_pub = time.perf_counter() - t0
-        received, deadline = 0, time.perf_counter() + 5.0
-        while received < n and time.perf_counter() < deadline:
-            b.wait(0.05)
-            received += len(b.poll())
-        t_all = time.perf_counter() - t0
-        with capsys.disabled():
-            print(f"\nzenoh loopback round trip over {len(rtts)} pings: median {statistics.median(rtts_ms):.3f} ms, "
-                  f"p99 {np.percentile(rtts_ms, 99):.3f} ms (busy poll instead of wait(): median "
-                  f"{np.median(busy_ms):.3f} ms, p99 {np.percentile(busy_ms, 99):.3f} ms);\n  rate: published "
-                  f"{n / t_pub:,.0f} msg/s, "
-                  f"received {received}/{n} in {t_all:.2f} s = {received / t_all:,.0f} msg/s "
-                  f"(encode+decode+validate included; dropped {b.stats.rejected['queue_full']})")
-        assert received > 0
-    finally:
-        b.close()
-        a.close()
+# The round trip and message rate between two processes are measured in bench/bench_zenoh.py (make bench).
 
 
 def test_inprocess_wait():

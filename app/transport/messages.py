@@ -1,7 +1,15 @@
 """The estimate message robots share, versioned, with strict validation on the way in.
 
 Wire format: compact UTF-8 JSON, e.g.
-``{"version":1,"robot":"r1","t":12.5,"sensor":"thermal","target":"target","mean":[1.0,2.0],"cov":[[1,0],[0,1]]}``.
+``{"version":2,"robot":"r1","t":12.5,"sensor":"thermal","target":"target","mean":[1.0,2.0],"cov":[[1,0],[0,1]],
+"pose":[0.5,0.2,1.57]}``.
+
+Version 2 adds two optional fields to version 1's: ``ray`` (a bearing: ``{"origin": [x, y, z], "direction":
+[dx, dy, dz]}`` in the world frame, from a camera that measures no range, e.g. the omnidirectional one) and
+``pose`` (the sender's [x, y, theta], for assignment) and ``claim`` (the target the sender is assigned to,
+so that every robot applies the assignment's switching penalty to the same previous assignment), and makes
+``mean``/``cov`` optional (together): a message carries at least one of an estimate, a ray and a pose.
+Version 1 messages are still accepted.
 :func:`decode` never trusts the bytes: every failure is a :class:`MessageError` whose ``reason`` is one of
 :data:`REASONS`, so transports can count rejections by reason and never crash their receive loop.
 """
@@ -13,7 +21,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-VERSION = 1
+VERSION = 2
+SUPPORTED_VERSIONS = (1, 2)
 DEFAULT_MAX_AGE_S = 2.0
 DEFAULT_MAX_FUTURE_S = 0.5
 DEFAULT_MAX_BYTES = 4096
@@ -21,7 +30,8 @@ MAX_ID_CHARS = 64
 
 REASONS = ("oversized", "encoding", "json", "schema", "version", "non_finite", "covariance", "future", "stale")
 
-_FIELDS = ("version", "robot", "t", "sensor", "target", "mean", "cov")
+_REQUIRED = ("version", "robot", "t", "sensor", "target")
+_FIELDS = (*_REQUIRED, "mean", "cov", "ray", "pose", "claim")
 
 
 class MessageError(ValueError):
@@ -70,29 +80,62 @@ def _check_cov(cov: tuple[tuple[float, float], tuple[float, float]]) -> None:
 
 @dataclass(frozen=True)
 class EstimateMessage:
-    """One robot's estimate of one target: ``mean`` [x, y] (m) and 2x2 ``cov`` (m^2) at time ``t`` (s)."""
+    """One robot's view of one target at time ``t`` (s): an estimate ``mean`` [x, y] (m) with its 2x2 ``cov``
+    (m^2), and/or a bearing ``ray`` (origin, direction) in the world frame; ``pose`` is the sender's own
+    [x, y, theta]."""
 
     robot: str
     t: float
     sensor: str
-    mean: tuple[float, float]
-    cov: tuple[tuple[float, float], tuple[float, float]]
+    mean: tuple[float, float] | None = None
+    cov: tuple[tuple[float, float], tuple[float, float]] | None = None
     target: str = "target"
     version: int = field(default=VERSION)
+    ray: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
+    pose: tuple[float, float, float] | None = None
+    claim: str | None = None
 
     def __post_init__(self) -> None:
         # Coerce lists/arrays to tuples of floats so messages compare and hash by value.
-        mean = tuple(float(v) for v in self.mean)
-        cov = tuple(tuple(float(v) for v in row) for row in self.cov)
-        if len(mean) != 2 or len(cov) != 2 or any(len(row) != 2 for row in cov):
-            raise MessageError("schema", "mean must be [x, y] and cov 2x2")
-        object.__setattr__(self, "mean", mean)
-        object.__setattr__(self, "cov", cov)
+        if (self.mean is None) != (self.cov is None):
+            raise MessageError("schema", "mean and cov go together")
+        if self.mean is not None:
+            mean = tuple(float(v) for v in self.mean)
+            cov = tuple(tuple(float(v) for v in row) for row in self.cov)
+            if len(mean) != 2 or len(cov) != 2 or any(len(row) != 2 for row in cov):
+                raise MessageError("schema", "mean must be [x, y] and cov 2x2")
+            object.__setattr__(self, "mean", mean)
+            object.__setattr__(self, "cov", cov)
+        if self.ray is not None:
+            ray = tuple(tuple(float(v) for v in part) for part in self.ray)
+            if len(ray) != 2 or any(len(part) != 3 for part in ray):
+                raise MessageError("schema", "ray must be (origin [x, y, z], direction [dx, dy, dz])")
+            object.__setattr__(self, "ray", ray)
+        if self.pose is not None:
+            pose = tuple(float(v) for v in self.pose)
+            if len(pose) != 3:
+                raise MessageError("schema", "pose must be [x, y, theta]")
+            object.__setattr__(self, "pose", pose)
+        if self.mean is None and self.ray is None and self.pose is None:
+            raise MessageError("schema", "a message carries at least one of mean/cov, ray and pose")
         object.__setattr__(self, "t", float(self.t))
 
+    @property
+    def has_estimate(self) -> bool:
+        return self.mean is not None
+
     def to_dict(self) -> dict[str, Any]:
-        return {"version": self.version, "robot": self.robot, "t": self.t, "sensor": self.sensor,
-                "target": self.target, "mean": list(self.mean), "cov": [list(r) for r in self.cov]}
+        out: dict[str, Any] = {"version": self.version, "robot": self.robot, "t": self.t, "sensor": self.sensor,
+                               "target": self.target}
+        if self.mean is not None:
+            out["mean"], out["cov"] = list(self.mean), [list(r) for r in self.cov]
+        if self.ray is not None:
+            out["ray"] = {"origin": list(self.ray[0]), "direction": list(self.ray[1])}
+        if self.pose is not None:
+            out["pose"] = list(self.pose)
+        if self.claim is not None:
+            out["claim"] = self.claim
+        return out
 
     def encode(self) -> bytes:
         """Compact UTF-8 JSON. Refuses non-finite numbers (``allow_nan=False``) rather than sending them."""
@@ -102,6 +145,8 @@ class EstimateMessage:
         """As a :class:`perception.fusion.SensorEstimate` (``source`` is the robot id, ``kind`` the sensor)."""
         from perception.fusion import SensorEstimate
 
+        if self.mean is None:
+            raise ValueError(f"message from {self.robot!r} carries no estimate")
         return SensorEstimate(source=self.robot, kind=self.sensor, xy=list(self.mean),
                               cov=[list(r) for r in self.cov], t=self.t)
 
@@ -146,30 +191,62 @@ def decode(data: bytes, now: float, max_age_s: float = DEFAULT_MAX_AGE_S,
     version = obj["version"]
     if isinstance(version, bool) or not isinstance(version, int):
         raise MessageError("schema", "version must be an integer")
-    if version != VERSION:
-        raise MessageError("version", f"unknown version {version}; this build speaks {VERSION}")
+    if version not in SUPPORTED_VERSIONS:
+        raise MessageError("version", f"unknown version {version}; this build speaks {SUPPORTED_VERSIONS}")
     obj.setdefault("target", "target")
-    missing = [k for k in _FIELDS if k not in obj]
+    missing = [k for k in _REQUIRED if k not in obj]
+    if version == 1:
+        missing += [k for k in ("mean", "cov") if k not in obj]
     if missing:
         raise MessageError("schema", f"missing field(s) {', '.join(missing)}")
-    extra = sorted(set(obj) - set(_FIELDS))
+    known = _FIELDS if version >= 2 else (*_REQUIRED, "mean", "cov")
+    extra = sorted(set(obj) - set(known))
     if extra:
         raise MessageError("schema", f"unknown field(s) {', '.join(extra)}")
     robot = _ident(obj["robot"], "robot")
     sensor = _ident(obj["sensor"], "sensor")
     target = _ident(obj["target"], "target")
-    mean_raw, cov_raw = obj["mean"], obj["cov"]
-    if not isinstance(mean_raw, list) or len(mean_raw) != 2:
-        raise MessageError("schema", "mean must be a list [x, y]")
-    if (not isinstance(cov_raw, list) or len(cov_raw) != 2
-            or any(not isinstance(r, list) or len(r) != 2 for r in cov_raw)):
-        raise MessageError("schema", "cov must be a 2x2 list of lists")
+    if ("mean" in obj) != ("cov" in obj):
+        raise MessageError("schema", "mean and cov go together")
+    if not any(k in obj for k in ("mean", "ray", "pose")):
+        raise MessageError("schema", "a message carries at least one of mean/cov, ray and pose")
     t = _number(obj["t"], "t")
-    mean = (_number(mean_raw[0], "mean[0]"), _number(mean_raw[1], "mean[1]"))
-    cov = tuple(tuple(_number(v, f"cov[{i}][{j}]") for j, v in enumerate(r)) for i, r in enumerate(cov_raw))
-    _check_cov(cov)
+    mean = cov = ray = pose = None
+    if "mean" in obj:
+        mean_raw, cov_raw = obj["mean"], obj["cov"]
+        if not isinstance(mean_raw, list) or len(mean_raw) != 2:
+            raise MessageError("schema", "mean must be a list [x, y]")
+        if (not isinstance(cov_raw, list) or len(cov_raw) != 2
+                or any(not isinstance(r, list) or len(r) != 2 for r in cov_raw)):
+            raise MessageError("schema", "cov must be a 2x2 list of lists")
+        mean = (_number(mean_raw[0], "mean[0]"), _number(mean_raw[1], "mean[1]"))
+        cov = tuple(tuple(_number(v, f"cov[{i}][{j}]") for j, v in enumerate(r)) for i, r in enumerate(cov_raw))
+        _check_cov(cov)
+    if "ray" in obj:
+        ray = _ray(obj["ray"])
+    if "pose" in obj:
+        pose_raw = obj["pose"]
+        if not isinstance(pose_raw, list) or len(pose_raw) != 3:
+            raise MessageError("schema", "pose must be a list [x, y, theta]")
+        pose = tuple(_number(v, f"pose[{i}]") for i, v in enumerate(pose_raw))
     if t > now + max_future_s:
         raise MessageError("future", f"t={t:.3f} is {t - now:.3f} s ahead of now={now:.3f}")
     if t < now - max_age_s:
         raise MessageError("stale", f"t={t:.3f} is {now - t:.3f} s old (max {max_age_s} s)")
-    return EstimateMessage(robot=robot, t=t, sensor=sensor, mean=mean, cov=cov, target=target, version=version)
+    claim = _ident(obj["claim"], "claim") if "claim" in obj else None
+    return EstimateMessage(robot=robot, t=t, sensor=sensor, mean=mean, cov=cov, target=target, version=version,
+                           ray=ray, pose=pose, claim=claim)
+
+
+def _ray(raw: Any) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    if not isinstance(raw, dict) or set(raw) != {"origin", "direction"}:
+        raise MessageError("schema", "ray must be an object with origin and direction")
+    parts = []
+    for name in ("origin", "direction"):
+        v = raw[name]
+        if not isinstance(v, list) or len(v) != 3:
+            raise MessageError("schema", f"ray.{name} must be a list of three numbers")
+        parts.append(tuple(_number(x, f"ray.{name}[{i}]") for i, x in enumerate(v)))
+    if math.hypot(*parts[1]) < 1e-9:
+        raise MessageError("schema", "ray.direction must not be zero")
+    return parts[0], parts[1]

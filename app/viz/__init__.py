@@ -1,0 +1,1 @@
+"""Pictures of a run drawn without a viewer (OpenCV): the run plot, map layers."""

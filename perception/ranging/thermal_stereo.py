@@ -1,0 +1,63 @@
+"""Range from a thermal stereo pair (TMF eq. 3): minimum-eigenvalue features matched left to right.
+
+The tracking camera is the pair's left camera; the right camera's image is ``frame.images[right_camera]``
+and the baseline comes from the two mounts. The stereo range then goes through the same pixel-to-world
+projection as a depth image's (Luo eq. 3-5), with the stereo spread as the range's uncertainty.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from perception.frames import Box, CameraInfo, FrameBundle
+from perception.projection import DepthSample, project_box
+from perception.ranging.base import RangeMeasurement, RangingError
+from perception.ranging.depth_image import _centre_ray
+from perception.stereo_thermal import StereoConfig, locate_person
+
+DISPARITY_SIGMA_PX = 0.5  # matched-feature disparity noise, for the range's standard deviation
+
+
+class ThermalStereoRanging:
+    def __init__(self, right_camera: str = "ir_right", pixel_sigma_px: float = 2.0,
+                 cameras: dict[str, CameraInfo] | None = None) -> None:
+        self.right_camera = right_camera
+        self.pixel_sigma_px = float(pixel_sigma_px)
+        self.cameras = cameras or {}
+        self.config = StereoConfig()
+
+    def _baseline(self, left: CameraInfo) -> float:
+        right = self.cameras.get(self.right_camera)
+        if right is None:
+            raise RangingError(f"thermal_stereo: no calibration for the right camera {self.right_camera!r} "
+                               f"(cameras: {', '.join(sorted(self.cameras)) or 'none'})")
+        return float(np.linalg.norm(np.subtract(left.mount_m, right.mount_m)))
+
+    def measure(self, frame: FrameBundle, box: Box, camera: CameraInfo, robot_pose: np.ndarray,
+                robot_cov: np.ndarray | None, surface_offset_m: float) -> RangeMeasurement:
+        ray = _centre_ray(box, camera, robot_pose)
+        left, right = frame.images.get(camera.name), frame.images.get(self.right_camera)
+        if left is None or right is None:
+            return RangeMeasurement(None, None, ray)
+        res = locate_person(_grey(left), _grey(right), box, camera, self._baseline(camera), self.config)
+        if not res.valid:
+            return RangeMeasurement(None, None, ray)
+        z = float(res.depth_m)
+        b = self._baseline(camera)
+        n = max(res.n_inliers, 1)
+        # disparity noise through eq. 3 (sigma_z = z^2 sigma_d / (f B)) and the features' own spread
+        std = math.hypot(z * z / (camera.fx * b) * DISPARITY_SIGMA_PX, (res.depth_spread_m or 0.0) / math.sqrt(n))
+        sample = DepthSample(depth_m=z, std_m=max(std, 0.005), n_valid=res.n_inliers, valid_fraction=1.0)
+        # no surface offset: the matched features lie on the warm silhouette's edges, whose depth is the body
+        # centre's (measured on tmf_two_robots: +0.12 m bias with the offset, under 0.03 m without)
+        world = project_box(box, sample, camera, robot_pose, robot_cov, pixel_sigma_px=self.pixel_sigma_px,
+                            surface_offset_m=0.0)
+        return RangeMeasurement(world, sample, ray, res.n_inliers)
+
+
+def _grey(image: np.ndarray) -> np.ndarray:
+    import cv2
+
+    return image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
