@@ -19,7 +19,7 @@ import numpy as np
 import py_trees
 from tqdm import tqdm
 
-from app.config import ConfigError, MissionConfig
+from app.config import ConfigError, DetectorConfig, MissionConfig
 from app.fleet_link import FleetLink
 from app.transport.inprocess import InProcessBus, InProcessTransport
 from app.tree_log import TreeStatusLog
@@ -100,7 +100,8 @@ def build_context(robot: str, camera: CameraInfo, config: MissionConfig, target_
     """
     d, t = config.detector, config.tracking
     if detector is None:
-        offered = {"model_path": resolve_model_path(d.model), "conf_threshold": d.conf_threshold,
+        model = PLUGIN_DEFAULT_MODELS.get(d.plugin, d.model) if d.model == DetectorConfig.model else d.model
+        offered = {"model_path": resolve_model_path(model), "conf_threshold": d.conf_threshold,
                    "iou_threshold": d.iou_threshold, "threads": d.threads, "providers": list(d.providers)}
         accepted = set(detector_options(d.plugin))
         detector = create_detector(d.plugin, **{k: v for k, v in offered.items() if k in accepted})
@@ -133,6 +134,8 @@ def _map_layers(config: MissionConfig, start_pose) -> dict[str, Any]:
 
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
+# a plugin whose models are not ONNX gets its own committed model when detector.model is left at its default
+PLUGIN_DEFAULT_MODELS = {"cascade": "models/person_lbp_cascade.xml"}
 
 
 def resolve_model_path(path: str) -> str:

@@ -14,6 +14,7 @@ from perception.plugins import build_plugin, plugin_class, signature_options
 DETECTORS: dict[str, str] = {
     "yolo_onnx": "perception.detectors.yolo_onnx:YoloOnnxDetector",
     "thermal_blob": "perception.detectors.thermal_blob:ThermalBlobDetector",
+    "cascade": "perception.detectors.cascade:CascadeDetector",
 }
 
 
