@@ -152,14 +152,24 @@ def _centre(box) -> tuple[float, float]:
     return x + w / 2.0, y + h / 2.0
 
 
-def _warm_pixels(image, box) -> tuple[np.ndarray, np.ndarray] | None:
-    """Pixel coordinates of the warm (Otsu) pixels inside ``box``; None when the box is empty."""
+def _otsu_in_box(image, box) -> tuple[np.ndarray, int, int] | None:
+    """The warm (Otsu) mask of the part of ``box`` inside the image, with its top-left pixel; None when that
+    part is under 3 pixels wide or high."""
     h, w = image.shape[:2]
     x0, y0 = max(int(math.floor(box[0])), 0), max(int(math.floor(box[1])), 0)
     x1, y1 = min(int(math.ceil(box[0] + box[2])), w), min(int(math.ceil(box[1] + box[3])), h)
     if x1 - x0 < 3 or y1 - y0 < 3:
         return None
     _, hot = cv2.threshold(image[y0:y1, x0:x1], 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    return hot, x0, y0
+
+
+def _warm_pixels(image, box) -> tuple[np.ndarray, np.ndarray] | None:
+    """Pixel coordinates of the warm (Otsu) pixels inside ``box``; None when the box is empty."""
+    warm = _otsu_in_box(image, box)
+    if warm is None:
+        return None
+    hot, x0, y0 = warm
     ys, xs = np.nonzero(hot)
     if len(xs) == 0:
         return None
@@ -201,17 +211,16 @@ def _ring_centre(image, box, info) -> tuple[float, float] | None:
     Falls back to the warm pixels' median azimuth when there is no part above or below the horizon. The radius
     is the warm pixels' median radius, as before (the planar experiment uses only the azimuth).
     """
-    h, w = image.shape[:2]
-    x0, y0 = max(int(math.floor(box[0])), 0), max(int(math.floor(box[1])), 0)
-    x1, y1 = min(int(math.ceil(box[0] + box[2])), w), min(int(math.ceil(box[1] + box[3])), h)
-    if x1 - x0 < 3 or y1 - y0 < 3:
+    warm = _otsu_in_box(image, box)
+    if warm is None:
         return None
-    _, hot = cv2.threshold(image[y0:y1, x0:x1], 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    hot, x0, y0 = warm
+    h, w = image.shape[:2]
     n, labels, stats, _ = cv2.connectedComponentsWithStats(hot, connectivity=8)
     if n < 2:
         return None
     mask = np.zeros((h, w), np.uint8)  # the largest warm component: the person, not the other warm things
-    mask[y0:y1, x0:x1][labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))] = 255
+    mask[y0:y0 + hot.shape[0], x0:x0 + hot.shape[1]][labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))] = 255
     ys, xs = np.nonzero(mask)
     dx, dy = xs - info.cx, ys - info.cy
     rad = np.hypot(dx, dy)
@@ -297,15 +306,13 @@ def _best(dets) -> Any:
 
 
 def _od_features(image, box, cfg: StereoConfig) -> int:
-    h, w = image.shape[:2]
-    x0, y0 = max(int(math.floor(box[0])), 0), max(int(math.floor(box[1])), 0)
-    x1, y1 = min(int(math.ceil(box[0] + box[2])), w), min(int(math.ceil(box[1] + box[3])), h)
-    if x1 - x0 < 3 or y1 - y0 < 3:
+    warm = _otsu_in_box(image, box)
+    if warm is None:
         return 0
-    mask = np.zeros((h, w), np.uint8)
-    _, hot = cv2.threshold(image[y0:y1, x0:x1], 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    hot, x0, y0 = warm
+    mask = np.zeros(image.shape[:2], np.uint8)
     k = 2 * cfg.warm_dilate_px + 1
-    mask[y0:y1, x0:x1] = cv2.dilate(hot, np.ones((k, k), np.uint8))
+    mask[y0:y0 + hot.shape[0], x0:x0 + hot.shape[1]] = cv2.dilate(hot, np.ones((k, k), np.uint8))
     c = cv2.goodFeaturesToTrack(
         image,
         maxCorners=cfg.max_features,

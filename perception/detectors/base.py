@@ -9,7 +9,7 @@ so the evaluation can report latency without timing code of its own.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -61,3 +61,17 @@ def check_frame(image: object, who: str = "detector") -> np.ndarray:
     An HxWx1 array is taken as grey and returned as HxW.
     """
     return checked_image(image, who, DetectorError)
+
+
+def check_fraction(name: str, value: Any) -> float:
+    """A detector option that must be a number in [0, 1] (thresholds), refused by name otherwise."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0.0 <= value <= 1.0:
+        raise DetectorError(f"{name} must be a number in [0, 1] (got {value!r})")
+    return float(value)
+
+
+def check_positive_int(name: str, value: Any) -> int:
+    """A detector option that must be a positive integer (threads, counts), refused by name otherwise."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise DetectorError(f"{name} must be a positive integer (got {value!r})")
+    return value

@@ -36,7 +36,7 @@ import cv2
 import numpy as np
 
 from perception.detection_metrics import box_iou
-from perception.detectors.base import Detection, DetectorError, check_frame
+from perception.detectors.base import Detection, DetectorError, check_fraction, check_frame, check_positive_int
 
 DEFAULT_MODEL = Path(__file__).resolve().parents[2] / "models" / "person_lbp_cascade.xml"
 GROUP_EPS = 0.2  # what detectMultiScale uses
@@ -105,13 +105,8 @@ class CascadeDetector:
             raise DetectorError(f"max_size {self.max_size} is smaller than min_size {self.min_size}")
         if not isinstance(class_name, str) or not class_name:
             raise DetectorError(f"class_name must be a non-empty string (got {class_name!r})")
-        if isinstance(conf_threshold, bool) or not isinstance(conf_threshold, int | float) \
-                or not 0 <= conf_threshold <= 1:
-            raise DetectorError(f"conf_threshold must be a number in [0, 1] (got {conf_threshold!r})")
-        self.conf_threshold = float(conf_threshold)
-        if isinstance(max_detections, bool) or not isinstance(max_detections, int) or max_detections < 1:
-            raise DetectorError(f"max_detections must be a positive integer (got {max_detections!r})")
-        self.max_detections = max_detections
+        self.conf_threshold = check_fraction("conf_threshold", conf_threshold)
+        self.max_detections = check_positive_int("max_detections", max_detections)
         for name, v in (("neighbour_scale", neighbour_scale), ("weight_gain", weight_gain)):
             if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
                 raise DetectorError(f"{name} must be a number > 0 (got {v!r})")

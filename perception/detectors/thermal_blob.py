@@ -56,7 +56,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from perception.detectors.base import Detection, DetectorError, check_frame
+from perception.detectors.base import Detection, DetectorError, check_fraction, check_frame, check_positive_int
 
 PAPER_ASPECT_RANGE = (1.7, 2.0)  # TMF: "the human body ratio is used between the values of 1.7 to 2.0"
 
@@ -139,13 +139,8 @@ class ThermalBlobDetector:
                 or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in ring_center)):
             raise DetectorError(f"ring_center must be (x, y) pixels (got {ring_center!r})")
         self.ring_center = None if ring_center is None else (float(ring_center[0]), float(ring_center[1]))
-        if isinstance(conf_threshold, bool) or not isinstance(conf_threshold, int | float) \
-                or not 0 <= conf_threshold <= 1:
-            raise DetectorError(f"conf_threshold must be a number in [0, 1] (got {conf_threshold!r})")
-        self.conf_threshold = float(conf_threshold)
-        if isinstance(max_detections, bool) or not isinstance(max_detections, int) or max_detections < 1:
-            raise DetectorError(f"max_detections must be a positive integer (got {max_detections!r})")
-        self.max_detections = max_detections
+        self.conf_threshold = check_fraction("conf_threshold", conf_threshold)
+        self.max_detections = check_positive_int("max_detections", max_detections)
         self.names: tuple[str, ...] = ("person",)
         self.last_timings_ms: dict[str, float] = {"preprocess": 0.0, "inference": 0.0, "postprocess": 0.0}
         self.last_threshold: float | None = None

@@ -28,7 +28,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from perception.detectors.base import Detection, DetectorError, check_frame
+from perception.detectors.base import Detection, DetectorError, check_fraction, check_frame, check_positive_int
 from perception.detectors.letterbox import letterbox, to_input_tensor, unletterbox_boxes
 
 log = logging.getLogger(__name__)
@@ -190,18 +190,6 @@ def nms(boxes_xyxy: np.ndarray, scores: np.ndarray, classes: np.ndarray, iou_thr
     return idx[np.argsort(-scores[idx], kind="stable")][:max_detections]
 
 
-def _check_fraction(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not 0.0 <= value <= 1.0:
-        raise DetectorError(f"{name} must be a number in [0, 1] (got {value!r})")
-    return float(value)
-
-
-def _check_positive_int(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise DetectorError(f"{name} must be a positive integer (got {value!r})")
-    return value
-
-
 class YoloOnnxDetector:
     """A YOLO ONNX export behind the :class:`~perception.detectors.base.Detector` interface."""
 
@@ -212,10 +200,10 @@ class YoloOnnxDetector:
         import onnxruntime as ort  # here, so the registry can list plugins without loading onnxruntime
 
         self.model_path = Path(model_path)
-        self.conf_threshold = _check_fraction("conf_threshold", conf_threshold)
-        self.iou_threshold = _check_fraction("iou_threshold", iou_threshold)
-        self.threads = _check_positive_int("threads", threads)
-        self.max_detections = _check_positive_int("max_detections", max_detections)
+        self.conf_threshold = check_fraction("conf_threshold", conf_threshold)
+        self.iou_threshold = check_fraction("iou_threshold", iou_threshold)
+        self.threads = check_positive_int("threads", threads)
+        self.max_detections = check_positive_int("max_detections", max_detections)
         path = self.model_path
         if not path.exists():
             raise DetectorError(f"no model file at {path}")
