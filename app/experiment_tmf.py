@@ -77,7 +77,7 @@ import numpy as np
 
 from perception.cameras import camera_from_info
 from perception.detectors.registry import create_detector
-from perception.fusion import CovarianceScale, MapFuser, SensorAccuracy, SensorEstimate, nees
+from perception.fusion import CovarianceScale, MapFuser, SensorAccuracy, SensorEstimate, covariance_intersection, nees
 from perception.reliability import ReliabilityWeights
 from perception.stereo_thermal import StereoConfig, locate_person
 from perception.triangulation import Ray, pixel_ray, triangulate
@@ -95,10 +95,13 @@ STEREO_LATERAL_FLOOR_PX = 2.0  # least column noise of the stereo position (it a
 RAY_SIGMA_PX = 2.0  # person-centre noise for the ray estimates, on each image axis of both cameras
 RELIABILITY_WINDOW = 15
 CENTRE_METHOD = "warm"  # "warm": heat-signature centre in the detection box; "box": the box centre
-# MAP may also fuse the O-D ray x ir_right ray when ir_right detects the person. Off by default: it shares the O-D
-# ray with the O-D fusion, so its error is correlated with it, while MapFuser assumes independent sensors (with it
-# the O-D side is double-counted: close 17.5 mm, long 9.2 mm MAP instead of 13.6 / 5.0 mm on the full run).
+# MAP may also fuse the O-D ray x ir_right ray when ir_right detects the person (--od-right). Off by default: it
+# shares the O-D ray with the O-D fusion, so its error is correlated with it, while MapFuser assumes independent
+# sensors. With it the two O-D triangulations are first merged by covariance intersection (consistent for any
+# correlation), then MAP-fused with stereo. Full run: MAP close 2.4, medium 3.7, long 1.9 mm (without CI, the O-D
+# side double-counted: 4.0 / 0.8 / 0.8 mm; the default, without --od-right: 4.0 / 3.9 / 1.7 mm).
 USE_OD_RIGHT = False
+OD_PAIR_CI = True
 # MapFuser blend 0: with two sources the residual-learnt variances (SensorAccuracy) cannot tell which one is wrong and
 # drift to an equal split (blend 0.5 gave 13.6 mm at close range, where stereo alone is 2.9 mm). Each source's own
 # covariance, scaled by CovarianceScale (learnt by maximum likelihood from the leave-one-out residuals), decides.
@@ -424,9 +427,15 @@ def run_experiment(max_ticks: int | None = None, progress: bool = True, od_right
         }
         if "stereo" in est and "od_fusion" in est:
             est["average"] = 0.5 * (est["stereo"] + est["od_fusion"])
-        sources = [s for s in ("stereo", "od_fusion", "od_right") if s in est]
+        od = [s for s in ("od_fusion", "od_right") if s in est]
+        map_in = dict(est)
+        if len(od) == 2 and OD_PAIR_CI:  # the two share the O-D ray: correlated, so covariance intersection
+            m, c = covariance_intersection((np.array([est[s] for s in od]), np.array([covs[s] for s in od])))
+            map_in["od"], covs["od"] = np.asarray(m, float), np.asarray(c, float)
+            od = ["od"]
+        sources = [s for s in ("stereo", *od) if s in map_in]
         if sources:
-            fused = fuser.fuse([SensorEstimate(s, "thermal", est[s], covs[s], bs.t) for s in sources])
+            fused = fuser.fuse([SensorEstimate(s, "thermal", map_in[s], covs[s], bs.t) for s in sources])
             if fused is not None:
                 est["map"] = np.asarray(fused.xy, float)
                 covs["map"] = np.asarray(fused.cov, float)
@@ -482,7 +491,7 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
                 entry[f"{m}_nees"] = _stat(both, f"{m}_nees")
         entry["n_stereo_only"] = sum(1 for r in sel if "stereo_err_mm" in r)
         entry["n_od_fusion_only"] = sum(1 for r in sel if "od_fusion_err_mm" in r)
-        entry["map_uses_od_right"] = sum(1 for r in both if "od_right" in r.get("map_weights", {}))
+        entry["map_uses_od_right"] = sum(1 for r in both if {"od_right", "od"} & set(r.get("map_weights", {})))
         ranges[name] = entry
     occ = [r for r in rows if r["occlusion"]]
     occ_both = [r for r in occ if "stereo_err_mm" in r and "od_fusion_err_mm" in r]

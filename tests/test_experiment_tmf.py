@@ -174,3 +174,15 @@ def test_ring_centre_bearing_on_rendered_person():
     assert legs[:3].max() < 0.4  # the static ranges: 0.23, 0.09, 0.30
     assert legs.max() < 1.0  # mid-stride the legs are 0.3 m apart along the walk: up to ~0.7 degrees
     assert np.sqrt(np.mean(legs**2)) < 0.7 * np.sqrt(np.mean(median**2))  # 0.29 against 0.56 degrees here
+
+
+@pytest.mark.slow
+def test_od_right_merged_by_covariance_intersection_beats_stereo_at_close_range():
+    """With the O-D x ir_right triangulation as a third source (correlated with the O-D fusion through the shared
+    O-D ray, so the two are merged by covariance intersection before MAP), MAP beats both sensors at close and
+    long range (measured: 2.4 mm against 2.9 / 8.4 at close, 1.9 against 5.6 / 5.9 at long; medium still not)."""
+    from app.experiment_tmf import run_experiment
+
+    out = run_experiment(progress=False, od_right=True)
+    assert out["goals"]["map_below_both_close"] and out["goals"]["map_below_both_long"]
+    assert all(e["map_uses_od_right"] > 0 for e in out["ranges"].values())
