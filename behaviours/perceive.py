@@ -417,5 +417,5 @@ class UpdateMap(MissionBehaviour):
         if last is not None and self.ctx.map_objects is not None and last[1] != self.last_known_t:
             self.last_known_t = last[1]
             self.ctx.map_objects.set_last_known_target(last[0], last[1])
-        self.feedback_message = f"{int((grid.log_odds > grid.l_occ_thresh).sum())} occupied cells"
+        self.feedback_message = f"{grid.scans} updates"
         return Status.SUCCESS
