@@ -77,10 +77,11 @@ import numpy as np
 
 from perception.cameras import camera_from_info
 from perception.detectors.registry import create_detector
+from perception.fleet_fusion import flat_ray
 from perception.fusion import CovarianceScale, MapFuser, SensorAccuracy, SensorEstimate, covariance_intersection, nees
 from perception.reliability import ReliabilityWeights
 from perception.stereo_thermal import StereoConfig, locate_person
-from perception.triangulation import Ray, pixel_ray, triangulate
+from perception.triangulation import pixel_ray, triangulate
 
 SCENARIO = "tmf_two_robots"
 MODEL_PATH = "models/thermal_detector.onnx"
@@ -141,13 +142,6 @@ def _world_of_body(pose, p_body) -> np.ndarray:
     x, y, th = (float(v) for v in pose)
     c, s = math.cos(th), math.sin(th)
     return np.array([x + c * p_body[0] - s * p_body[1], y + s * p_body[0] + c * p_body[1]])
-
-
-def _flat(ray: Ray) -> Ray | None:
-    d = np.array([ray.direction[0], ray.direction[1], 0.0])
-    if np.linalg.norm(d) < 1e-9:
-        return None
-    return Ray(np.array([ray.origin[0], ray.origin[1], 0.0]), d)
 
 
 def _centre(box) -> tuple[float, float]:
@@ -253,8 +247,8 @@ def _ring_centre(image, box, info) -> tuple[float, float] | None:
 
 def _intersect(u1, v1, info1, pose1, u2, v2, info2, pose2) -> np.ndarray | None:
     try:
-        r1 = _flat(pixel_ray(u1, v1, info1, pose1))
-        r2 = _flat(pixel_ray(u2, v2, info2, pose2))
+        r1 = flat_ray(pixel_ray(u1, v1, info1, pose1))
+        r2 = flat_ray(pixel_ray(u2, v2, info2, pose2))
     except ValueError:
         return None
     if r1 is None or r2 is None:

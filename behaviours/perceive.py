@@ -37,6 +37,7 @@ from behaviours.context import (
     MissionBehaviour,
     Stopwatch,
 )
+from perception.cameras import body_to_world
 from perception.mapping.grid import beam_ends
 from perception.obstacles import free_space_from_depth
 from perception.projection import box_depth, project_box
@@ -401,15 +402,14 @@ class UpdateMap(MissionBehaviour):
                 pts = free.points_body if free.points_body is not None else np.zeros((0, 2))
                 if len(pts) > 400:
                     pts = pts[:: len(pts) // 400 + 1]
-                c, s_ = math.cos(pose[2]), math.sin(pose[2])
-                world = np.asarray(pose[:2]) + pts @ np.array([[c, s_], [-s_, c]])
+                r_wb, t_wb = body_to_world(pose)
+                world = pts @ r_wb[:2, :2].T + t_wb[:2]
                 grid.update_scan(pose[:2], np.vstack([ends, world]),
                                  np.concatenate([hit, np.ones(len(world), bool)]))
             for scan in frame.scans.values():
                 info = scan.info
-                c, s_ = math.cos(pose[2]), math.sin(pose[2])
-                origin = np.array([pose[0] + c * info.mount_m[0] - s_ * info.mount_m[1],
-                                   pose[1] + s_ * info.mount_m[0] + c * info.mount_m[1]])
+                r_wb, t_wb = body_to_world(pose)
+                origin = (r_wb @ np.asarray(info.mount_m, float) + t_wb)[:2]
                 angles = pose[2] + info.yaw_rad + info.angle_min + info.angle_increment * np.arange(len(scan.ranges))
                 ends, hit = beam_ends(origin, angles, scan.ranges, info.range_max, grid.config.max_free_range_m)
                 grid.update_scan(origin, ends, hit)

@@ -41,11 +41,11 @@ class ThermalStereoRanging:
         left, right = frame.images.get(camera.name), frame.images.get(self.right_camera)
         if left is None or right is None:
             return RangeMeasurement(None, None, ray)
-        res = locate_person(_grey(left), _grey(right), box, camera, self._baseline(camera), self.config)
+        b = self._baseline(camera)
+        res = locate_person(_grey(left), _grey(right), box, camera, b, self.config)
         if not res.valid:
             return RangeMeasurement(None, None, ray)
         z = float(res.depth_m)
-        b = self._baseline(camera)
         n = max(res.n_inliers, 1)
         # disparity noise through eq. 3 (sigma_z = z^2 sigma_d / (f B)) and the features' own spread
         std = math.hypot(z * z / (camera.fx * b) * DISPARITY_SIGMA_PX, (res.depth_spread_m or 0.0) / math.sqrt(n))
