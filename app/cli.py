@@ -246,8 +246,9 @@ def _fleet_transport(args: argparse.Namespace, config):
 
     def factory(robot: str, clock):
         tls = {k: getattr(fc, k) or None for k in ("tls_root_ca", "tls_cert", "tls_key")}
+        names = {"peer_names": tuple(fc.tls_peer_names)} if fc.tls_peer_names else {}
         return create_transport("zenoh", robot=robot, listen=listen, connect=connect, lease_s=fc.lease_s,
-                                **{k: v for k, v in tls.items() if v})
+                                **{k: v for k, v in tls.items() if v}, **names)
 
     return factory
 

@@ -116,6 +116,9 @@ class FleetConfig:
     tls_root_ca: str = ""  # zenoh TLS (with mutual authentication): the CA, this robot's certificate and key
     tls_cert: str = ""
     tls_key: str = ""
+    # zenoh mTLS: the fleet's robot ids, each the common name of that robot's certificate; a peer may then put only
+    # under its own id, so a robot with a valid certificate cannot speak for another one (empty: not checked)
+    tls_peer_names: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

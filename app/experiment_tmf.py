@@ -27,7 +27,8 @@ on ``ir_left``, ``ir_right`` and the ring image:
    (with ``--od-right``, when ``ir_right`` also detects the person, a third source: the O-D ray with the
    ``ir_right`` ray; off by default, its error is correlated with the O-D fusion's). Each source's own
    covariance is a first-order propagation of its measurement noise (``_stereo_cov``: disparity noise and
-   the inlier depths' spread in depth, the standard error of the median feature column laterally;
+   the inlier depths' spread in depth, the feature columns' spread laterally, both whole: the features sit
+   on a few body parts, not around the axis, so their number does not shrink the offset of their median;
    ``_ray_cov``: ``RAY_SIGMA_PX`` on both image axes of both pixels), scaled per source and principal axis
    by :class:`perception.fusion.CovarianceScale`, learnt online by maximum likelihood from each source's
    residual against the fusion of the others (never from ground truth). The residual-learnt variances
@@ -42,6 +43,10 @@ on ``ir_left``, ``ir_right`` and the ring image:
    least deep part of the body, is still 0.3 degrees off the person's bearing from the ring camera; the
    whole silhouette's middle was 0.6 degrees off, -19.7 mm), so the best blend is stereo alone. In 2-D
    position (``map_pos_mm``) MAP beats both there.
+
+   One run is one stance: every estimator measures a body point, not the body's centre, so its error is
+   mostly a fixed offset that the stance sets, and the signs of two offsets decide whether MAP wins.
+   ``--trials N`` (:mod:`app.experiment_tmf_trials`) draws N stances and compares means over them.
 
 Occlusion (Table V): the reliability weights of :class:`perception.reliability.ReliabilityWeights`
 (TMF eq. 6) from per-tick feature counts: ``n_stereo = StereoResult.n_inliers`` (0 when stereo gives
@@ -99,8 +104,8 @@ CENTRE_METHOD = "warm"  # "warm": heat-signature centre in the detection box; "b
 # MAP may also fuse the O-D ray x ir_right ray when ir_right detects the person (--od-right). Off by default: it
 # shares the O-D ray with the O-D fusion, so its error is correlated with it, while MapFuser assumes independent
 # sensors. With it the two O-D triangulations are first merged by covariance intersection (consistent for any
-# correlation), then MAP-fused with stereo. Full run: MAP close 2.4, medium 3.7, long 1.9 mm (without CI, the O-D
-# side double-counted: 4.0 / 0.8 / 0.8 mm; the default, without --od-right: 4.0 / 3.9 / 1.7 mm).
+# correlation), then MAP-fused with stereo. Full run: MAP close 3.1, medium 2.7, long 1.7 mm (the default, without
+# --od-right: 3.8 / 2.9 / 1.6 mm).
 USE_OD_RIGHT = False
 OD_PAIR_CI = True
 # MapFuser blend 0: with two sources the residual-learnt variances (SensorAccuracy) cannot tell which one is wrong and
@@ -275,21 +280,21 @@ def _ray_cov(u1, v1, info1, pose1, u2, v2, info2, pose2, xy) -> np.ndarray | Non
 
 
 def _stereo_cov(res, info, pose, baseline_m: float = 0.2) -> np.ndarray:
-    """Depth: disparity noise and the inlier depths' spread; lateral: the standard error of the median feature column.
+    """Depth: disparity noise and the inlier depths' spread; lateral: the inlier feature columns' spread.
 
-    The position's column is the median of the inlier features' columns, which sit anywhere on the person: its
-    standard error (1.2533 x robust spread / sqrt(n)) is tens of millimetres, not the 2 px of a single column.
+    Both spreads enter whole, not as standard errors (spread / sqrt(n)): the features are not independent draws
+    around the person's axis but sit on a few body parts (the hip line at close range, one arm, the back of a
+    turned torso), so their median is off the axis by up to their spread whatever their number. With the
+    standard errors the stereo covariance claimed 5-20 times too little (NEES 10-19 at medium and close range),
+    and MAP leaned on stereo where the O-D fusion was better.
     """
     z = float(res.depth_m)
-    n = max(res.n_inliers, 1)
-    s_depth = math.hypot(
-        z * z / (info.fx * baseline_m) * STEREO_DISPARITY_SIGMA_PX, (res.depth_spread_m or 0.0) / math.sqrt(n)
-    )
+    s_depth = math.hypot(z * z / (info.fx * baseline_m) * STEREO_DISPARITY_SIGMA_PX, res.depth_spread_m or 0.0)
     cols = np.asarray(res.points_left, float).reshape(-1, 2)[np.asarray(res.inliers, bool), 0]
-    se_px = 0.0
+    spread_px = 0.0
     if len(cols):
-        se_px = 1.2533 * 1.4826 * float(np.median(np.abs(cols - np.median(cols)))) / math.sqrt(len(cols))
-    s_lat = z / info.fx * math.hypot(STEREO_LATERAL_FLOOR_PX, se_px)
+        spread_px = 1.2533 * 1.4826 * float(np.median(np.abs(cols - np.median(cols))))
+    s_lat = z / info.fx * math.hypot(STEREO_LATERAL_FLOOR_PX, spread_px)
     th = float(pose[2]) + float(info.yaw_rad)
     r = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
     return r @ np.diag([s_depth**2 + 1e-6, s_lat**2 + 1e-6]) @ r.T
@@ -335,12 +340,16 @@ def _mean(xs) -> float | None:
 
 
 # -- the experiment ----------------------------------------------------------------------------------------------
-def run_experiment(max_ticks: int | None = None, progress: bool = True, od_right: bool | None = None) -> dict:
+def run_experiment(
+    max_ticks: int | None = None, progress: bool = True, od_right: bool | None = None, scenario=None
+) -> dict:
+    """One run of ``scenario`` (default: ``tmf_two_robots`` as written); :mod:`app.experiment_tmf_trials` runs
+    it over drawn stances."""
     use_od_right = USE_OD_RIGHT if od_right is None else bool(od_right)
     from sim_fixtures.scenario import load_scenario
     from sim_fixtures.simulator import Simulator
 
-    scenario = load_scenario(SCENARIO)
+    scenario = load_scenario(SCENARIO) if scenario is None else scenario
     sim = Simulator(scenario)
     infos = sim.camera_infos()
     i_left, i_right = infos["stereo_ir"]["ir_left"], infos["stereo_ir"]["ir_right"]
@@ -437,7 +446,8 @@ def run_experiment(max_ticks: int | None = None, progress: bool = True, od_right
         if "stereo" in est or "od_fusion" in est:
             est["weighted"] = rel.weighted(est.get("od_fusion"), est.get("stereo"))
         for name, p in est.items():
-            row[f"{name}_err_mm"] = abs(float(np.linalg.norm(p - cam_xy)) - true_d) * 1e3
+            row[f"{name}_signed_mm"] = (float(np.linalg.norm(p - cam_xy)) - true_d) * 1e3
+            row[f"{name}_err_mm"] = abs(row[f"{name}_signed_mm"])
             row[f"{name}_pos_mm"] = float(np.linalg.norm(p - true_xy)) * 1e3
             if name in covs:  # scoring only: the claimed (or fused) covariance against the truth
                 row[f"{name}_nees"] = nees(p - true_xy, covs[name])
@@ -481,6 +491,7 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
         for m in ("stereo", "od_fusion", "average", "map"):
             entry[f"{m}_mm"] = _stat(both, f"{m}_err_mm")
             entry[f"{m}_pos_mm"] = _stat(both, f"{m}_pos_mm")
+            entry[f"{m}_signed_mm"] = _stat(both, f"{m}_signed_mm")  # mean estimated minus true distance
             if m != "average":
                 entry[f"{m}_nees"] = _stat(both, f"{m}_nees")
         entry["n_stereo_only"] = sum(1 for r in sel if "stereo_err_mm" in r)
@@ -529,8 +540,8 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
         "paper": PAPER,
         "notes": [
             "robot poses: simulator ground truth (the paper's robots are static and calibrated)",
-            "distance: ground-plane distance from the ir_left optical centre; error |est - true| in mm; *_pos_mm is "
-            "the 2-D position error",
+            "distance: ground-plane distance from the ir_left optical centre; error |est - true| in mm; *_signed_mm "
+            "its mean with the sign (negative: short); *_pos_mm is the 2-D position error",
             "range means over ticks where both stereo and O-D fusion give an estimate (n); occlusion means over each "
             "method's own ticks (n_*), 'both' on the common ticks",
             "O-D fusion: rays projected to the ground plane before triangulate()",
@@ -541,6 +552,8 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
             "ray centres: warm-pixel (heat signature) centre inside each detection box; ring image: the middle of "
             "the legs' azimuths (the warm pixels below the camera's horizon that hang from the torso)",
             "n_od: min-eigenvalue features (goodFeaturesToTrack, warm mask) in the ring-image detection box",
+            "one run is one stance of the person: its errors are mostly fixed offsets; --trials N compares the "
+            "methods over N drawn stances",
         ],
     }
 
@@ -555,6 +568,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="MAP also fuses the O-D ray with the ir_right ray (correlated with the O-D fusion)",
     )
+    parser.add_argument(
+        "--trials",
+        type=int,
+        metavar="N",
+        help="run N drawn stances (the person turned at every pause, the seed moved on) and compare means over "
+        "trials with 95%% intervals instead of the one scenario as written",
+    )
+    parser.add_argument(
+        "--stance-sd-deg",
+        type=float,
+        default=15.0,
+        metavar="DEG",
+        help="with --trials: standard deviation of the turn at each pause (default 15)",
+    )
+    parser.add_argument("--jobs", type=int, metavar="J", help="with --trials: worker processes (default: up to 2)")
+    parser.add_argument("--plot", metavar="PNG", help="with --trials: write a picture of every trial's errors")
 
 
 def _f(v, nd=1) -> str:
@@ -602,9 +631,36 @@ def run(args: argparse.Namespace) -> int:
     if max_ticks is not None and max_ticks < 1:
         print("--max-ticks must be at least 1", file=sys.stderr)
         return 2
-    out = run_experiment(
-        max_ticks=max_ticks, progress=not getattr(args, "quiet", False), od_right=bool(getattr(args, "od_right", False))
-    )
+    progress, od_right = not getattr(args, "quiet", False), bool(getattr(args, "od_right", False))
+    trials = getattr(args, "trials", None)
+    if trials is None and getattr(args, "plot", None):
+        print("--plot needs --trials", file=sys.stderr)
+        return 2
+    if trials is not None:
+        from app.experiment_tmf_trials import format_trials, run_trials
+
+        sd, jobs = getattr(args, "stance_sd_deg", 15.0), getattr(args, "jobs", None)
+        if trials < 1 or not (math.isfinite(sd) and sd >= 0.0) or (jobs is not None and jobs < 1):
+            print("--trials and --jobs must be at least 1, --stance-sd-deg a finite angle >= 0", file=sys.stderr)
+            return 2
+        plot = getattr(args, "plot", None)
+        if plot and not plot.lower().endswith((".png", ".jpg", ".jpeg")):
+            print(f"--plot {plot}: expected a .png or .jpg file", file=sys.stderr)
+            return 2
+        out = run_trials(trials, sd, jobs=jobs, max_ticks=max_ticks, od_right=od_right, progress=progress)
+        out["paper"] = PAPER
+        if plot:
+            from app.viz.plot_trials import write_trials_plot
+
+            try:
+                write_trials_plot(out, plot)
+            except OSError as exc:
+                print(exc, file=sys.stderr)
+                return 1
+            print(f"wrote {plot}", file=sys.stderr)
+        print(json.dumps(out) if getattr(args, "json", False) else format_trials(out))
+        return 0
+    out = run_experiment(max_ticks=max_ticks, progress=progress, od_right=od_right)
     if getattr(args, "json", False):
         print(json.dumps(out))
     else:

@@ -82,6 +82,7 @@ class Actor:
     height_m: float = 1.75  # humans only
     color: tuple[int, int, int] | None = None  # robot body / human clothes; None: from seed
     name: str = ""
+    pause_turn_deg: tuple[float, ...] = ()  # per waypoint: the turn on the spot while paused there (+ = left)
 
 
 @dataclass(frozen=True)
@@ -209,6 +210,8 @@ def _actor(raw: dict[str, Any]) -> Actor:
     vals["waypoints_m"] = tuple(tuple(float(c) for c in w) for w in raw["waypoints_m"])
     if "color" in vals:
         vals["color"] = tuple(vals["color"])
+    if "pause_turn_deg" in vals:
+        vals["pause_turn_deg"] = tuple(float(a) for a in vals["pause_turn_deg"])
     return Actor(**vals)
 
 

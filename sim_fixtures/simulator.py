@@ -55,7 +55,8 @@ def _pack_bgra(atlas: np.ndarray) -> np.ndarray:
 class SimActor:
     def __init__(self, name: str, spec: Actor, body: Body) -> None:
         self.name, self.spec, self.body = name, spec, body
-        self.path = ScriptedPath(spec.waypoints_m, spec.speed_mps, spec.loop, spec.pause_s, spec.start_delay_s)
+        self.path = ScriptedPath(spec.waypoints_m, spec.speed_mps, spec.loop, spec.pause_s, spec.start_delay_s,
+                                 spec.pause_turn_deg)
         self.state = self.path.state(0.0)
 
     def update(self, t: float) -> None:

@@ -335,6 +335,7 @@ _ACTOR, _ACTOR_REQ = _schema(Actor, {
     "waypoints_m": _array_of(_xy, "[x, y] waypoints in metres", min_items=1),
     "speed_mps": _POS, "loop": _bool, "pause_s": _NONNEG, "start_delay_s": _NONNEG,
     "height_m": _num(ge=0.5, le=2.5, unit="m"), "color": _rgb, "name": _str(),
+    "pause_turn_deg": _array_of(_num(ge=-180, le=180, unit="deg"), "turns in degrees, one per waypoint"),
 })
 
 

@@ -29,26 +29,38 @@ def wrap_angle(a: float) -> float:
 class ScriptedPath:
     """Piecewise-linear motion through waypoints at constant speed, pausing at each waypoint, optionally looping."""
 
-    def __init__(self, waypoints, speed: float, loop: bool, pause_s: float = 0.0, start_delay_s: float = 0.0):
+    def __init__(self, waypoints, speed: float, loop: bool, pause_s: float = 0.0, start_delay_s: float = 0.0,
+                 pause_turn_deg=()):
+        """``pause_turn_deg[i]``: how far the actor turns on the spot (degrees, + counter-clockwise) while it stands
+        at waypoint ``i`` (before the start delay ends, for waypoint 0); missing entries are 0. People do not stop
+        square to the line they walked: this varies the stance a standing target shows the cameras."""
         self.points = [tuple(map(float, w)) for w in waypoints]
         self.speed, self.loop, self.pause, self.delay = float(speed), bool(loop), float(pause_s), float(start_delay_s)
-        pts = self.points + ([self.points[0]] if loop and len(self.points) > 2 else [])
+        self.turns = [math.radians(float(a)) for a in pause_turn_deg]
+        n = len(self.points)
+        pts = self.points + ([self.points[0]] if loop and n > 2 else [])
         self.segments = []  # (start time, travel time, p0, p1, heading, distance before)
+        self.ends: list[int] = []  # the waypoint each segment ends at
         t, dist = 0.0, 0.0
-        for p0, p1 in zip(pts[:-1], pts[1:], strict=True):
+        for i, (p0, p1) in enumerate(zip(pts[:-1], pts[1:], strict=True)):
             length = math.dist(p0, p1)
             if length < 1e-9:
                 continue
             travel = length / self.speed
             self.segments.append((t, travel, p0, p1, math.atan2(p1[1] - p0[1], p1[0] - p0[0]), dist))
+            self.ends.append((i + 1) % n)
             t += travel + self.pause
             dist += length
         self.cycle_s, self.cycle_m = t, dist
-        if len(self.points) == 2 and loop:  # there and back
+        if n == 2 and loop:  # there and back
             back = ScriptedPath(self.points[::-1], speed, False, pause_s)
-            for (t0, tr, p0, p1, h, d) in back.segments:
+            for (t0, tr, p0, p1, h, d), end in zip(back.segments, back.ends, strict=True):
                 self.segments.append((t0 + self.cycle_s, tr, p0, p1, h, d + self.cycle_m))
+                self.ends.append(n - 1 - end)
             self.cycle_s, self.cycle_m = self.cycle_s * 2, self.cycle_m * 2
+
+    def _turn(self, waypoint: int) -> float:
+        return self.turns[waypoint] if waypoint < len(self.turns) else 0.0
 
     def state(self, t: float) -> tuple[float, float, float, float, float]:
         """(x, y, heading, speed, distance travelled) at time t."""
@@ -58,16 +70,20 @@ class ScriptedPath:
         t = t - self.delay
         if t <= 0:
             x, y = self.points[0]
-            return x, y, self.segments[0][4], 0.0, 0.0
+            heading = self.segments[0][4]
+            return x, y, wrap_angle(heading + self._turn(0)) if self.turns else heading, 0.0, 0.0
         laps = 0
         if self.loop and self.cycle_s > 0:
             laps, t = divmod(t, self.cycle_s)
-        for (t0, travel, p0, p1, heading, before) in reversed(self.segments):
+        for (t0, travel, p0, p1, heading, before), end in zip(reversed(self.segments), reversed(self.ends),
+                                                              strict=True):
             if t >= t0:
                 f = min((t - t0) / travel, 1.0)
                 moving = f < 1.0
                 x, y = p0[0] + f * (p1[0] - p0[0]), p0[1] + f * (p1[1] - p0[1])
                 travelled = laps * self.cycle_m + before + f * math.dist(p0, p1)
+                if not moving and self.turns:
+                    heading = wrap_angle(heading + self._turn(end))
                 return x, y, heading, self.speed if moving else 0.0, travelled
         x, y = self.points[0]
         return x, y, self.segments[0][4], 0.0, 0.0

@@ -361,7 +361,7 @@ def _make_leaf(d: Path, name: str, ca: str) -> None:
 
 @pytest.fixture(scope="module")
 def pki(tmp_path_factory) -> Path:
-    """A fleet CA with certificates for a and b, and a rogue CA with a certificate for r.
+    """A fleet CA with certificates for a, b and c, and a rogue CA with a certificate for r.
 
     Made with ``openssl`` (the ``cryptography`` package is not a dependency of this project)."""
     pytest.importorskip("zenoh")
@@ -370,7 +370,7 @@ def pki(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("pki")
     _make_ca(d, "fleet_ca")
     _make_ca(d, "rogue_ca")
-    for name, ca in (("a", "fleet_ca"), ("b", "fleet_ca"), ("r", "rogue_ca")):
+    for name, ca in (("a", "fleet_ca"), ("b", "fleet_ca"), ("c", "fleet_ca"), ("r", "rogue_ca")):
         _make_leaf(d, name, ca)
     return d
 
@@ -422,6 +422,54 @@ def test_zenoh_mtls_rogue_with_fleet_root_but_foreign_cert(pki):
     finally:
         r.close()
         a.close()
+
+
+@pytest.mark.parametrize("bind", [False, True])
+def test_zenoh_peer_names_stop_a_fleet_member_speaking_for_another(pki, bind):
+    """c holds a valid fleet certificate and puts a forged estimate, signed "a", on a's key. With mTLS alone b
+    takes it for a's (the key and the signature agree); with ``peer_names`` the ACL binds each key to the
+    certificate's common name and the forgery never arrives, while everyone's own messages still do."""
+    pytest.importorskip("zenoh")
+    from app.transport.zenoh_transport import ZenohTransport
+
+    names = ["a", "b", "c"] if bind else []
+
+    def peer(name: str, listen: list[str], connect: list[str]) -> ZenohTransport:
+        return ZenohTransport(name, listen=listen, connect=connect, tls_root_ca=str(pki / "fleet_ca.pem"),
+                              tls_cert=str(pki / f"{name}.pem"), tls_key=str(pki / f"{name}.key"), mtls=True,
+                              peer_names=names)
+
+    pa = free_port()
+    a = peer("a", [f"tls/127.0.0.1:{pa}"], [])
+    b = peer("b", [f"tls/127.0.0.1:{free_port()}"], [f"tls/127.0.0.1:{pa}"])
+    c = peer("c", [f"tls/127.0.0.1:{free_port()}"], [f"tls/127.0.0.1:{pa}"])
+    try:
+        assert ("access_control" in a.config) is bind
+        assert wait_for(lambda: b.peers_alive(0) == {"a", "c"} and a.peers_alive(0) == {"b", "c"})
+        a.publish(msg("a", t=time.time(), mean=[1.0, 1.0]))
+        c.publish(msg("c", t=time.time(), mean=[2.0, 2.0]))
+        c.publish_raw(msg("a", t=time.time(), mean=[9.0, 9.0]).encode(), as_robot="a")
+        time.sleep(0.5)
+        got = sorted((m.robot, tuple(m.mean)) for m in b.poll())
+        genuine = [("a", (1.0, 1.0)), ("c", (2.0, 2.0))]
+        assert got == (genuine if bind else sorted([*genuine, ("a", (9.0, 9.0))]))
+    finally:
+        for t in (c, b, a):
+            t.close()
+
+
+def test_zenoh_peer_names_refusals(pki):
+    pytest.importorskip("zenoh")
+    from app.transport.zenoh_transport import ZenohTransport, build_zenoh_config
+
+    with pytest.raises(TransportError, match="needs TLS with mtls=True"):
+        build_zenoh_config(peer_names=["a"])
+    with pytest.raises(TransportError, match="peer name 'a/b'"):
+        build_zenoh_config(tls_root_ca=str(pki / "fleet_ca.pem"), tls_cert=str(pki / "a.pem"),
+                           tls_key=str(pki / "a.key"), peer_names=["a/b"])
+    with pytest.raises(TransportError, match="does not list this robot, 'a'"):
+        ZenohTransport("a", tls_root_ca=str(pki / "fleet_ca.pem"), tls_cert=str(pki / "a.pem"),
+                       tls_key=str(pki / "a.key"), peer_names=["b", "c"])
 
 
 # The round trip and message rate between two processes are measured in bench/bench_zenoh.py (make bench).

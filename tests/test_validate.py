@@ -43,7 +43,8 @@ def full() -> dict[str, Any]:
         ],
     })
     raw["target"].update({"kind": "robot", "speed_mps": 0.4, "loop": False, "pause_s": 1, "start_delay_s": 2,
-                          "height_m": 1.0, "color": [0, 0, 255], "name": "quarry"})
+                          "height_m": 1.0, "color": [0, 0, 255], "name": "quarry",
+                          "pause_turn_deg": [10, -20.5]})
     raw["bystanders"] = [{"kind": "human", "waypoints_m": [[2.0, 2.0]]}]
     raw["robots"].append({
         "name": "helper", "start_pose": [3.0, 5.0, math.pi], "sensors": ["stereo_ir", "omni_ir"],
@@ -79,6 +80,12 @@ def test_valid_scenarios_have_no_problems_and_build(make):
     assert isinstance(sc, Scenario)
     assert sc.robots[0].name == "tracker"
     assert sc.world.size_m == (8.0, 6.0)
+
+
+def test_pause_turn_out_of_range_is_named():
+    raw = minimal()
+    raw["target"]["pause_turn_deg"] = [10, 200]
+    assert only(raw).startswith("target.pause_turn_deg[1]:")
 
 
 def test_ints_accepted_where_numbers_expected():

@@ -9,7 +9,9 @@
   so three or more robots find each other through whoever they connect to.
 * Security (optional): ``tls/`` endpoints with a root CA, certificate and key; ``mtls=True`` (default when TLS
   is configured) makes both ends present certificates signed by that CA, so a peer from another CA gets
-  nothing in or out.
+  nothing in or out. ``peer_names`` (the fleet's robot ids, each robot's certificate common name being its id)
+  adds zenoh access control: a peer may put estimates and liveliness tokens only under its own name
+  (``fleet/<its CN>/...``), so a robot with a valid certificate cannot speak for another one.
 
 Callbacks run on zenoh's threads and only queue bytes; validation happens in :meth:`ZenohTransport.poll`.
 """
@@ -49,10 +51,50 @@ def _robot_from_key(key: str) -> str | None:
     return parts[1] if len(parts) == 3 and parts[0] == KEY_PREFIX else None
 
 
+def _check_robot_id(robot: Any, what: str = "robot id") -> str:
+    if not isinstance(robot, str) or not robot or any(c in robot for c in "/*$?# "):
+        raise TransportError(f"{what} {robot!r} must be non-empty with no key-expression characters")
+    return robot
+
+
+def access_control(peer_names: Sequence[str]) -> dict[str, Any]:
+    """Zenoh ACL binding each robot id to the certificate common name of the same text.
+
+    Deny by default; every named peer may subscribe (and query liveliness) under ``fleet/**`` and receive
+    everything this robot sends there, but only its own ``fleet/<name>/**`` is accepted from it for puts,
+    deletes and liveliness tokens. A peer whose certificate names no listed robot gets nothing through.
+    """
+    names = sorted({_check_robot_id(n, "peer name") for n in peer_names})
+    if not names:
+        raise TransportError("peer_names is empty: list the certificate common names of the fleet's robots")
+    rules: list[dict[str, Any]] = [
+        {"id": f"own-keys-{n}", "permission": "allow", "flows": ["ingress"],
+         "messages": ["put", "delete", "liveliness_token"], "key_exprs": [f"{KEY_PREFIX}/{n}/**"]}
+        for n in names
+    ]
+    rules += [
+        {"id": "fleet-interest", "permission": "allow", "flows": ["ingress", "egress"],
+         "messages": ["declare_subscriber", "declare_liveliness_subscriber", "liveliness_query", "query", "reply",
+                      "declare_queryable"],
+         "key_exprs": [f"{KEY_PREFIX}/**"]},
+        {"id": "fleet-out", "permission": "allow", "flows": ["egress"],
+         "messages": ["put", "delete", "liveliness_token"], "key_exprs": [f"{KEY_PREFIX}/**"]},
+    ]
+    return {
+        "enabled": True,
+        "default_permission": "deny",
+        "rules": rules,
+        "subjects": [{"id": f"robot-{n}", "cert_common_names": [n]} for n in names],
+        "policies": [{"id": f"robot-{n}", "rules": [f"own-keys-{n}", "fleet-interest", "fleet-out"],
+                      "subjects": [f"robot-{n}"]} for n in names],
+    }
+
+
 def build_zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = (), lease_s: float = DEFAULT_LEASE_S,
                        tls_root_ca: str | Path | None = None, tls_cert: str | Path | None = None,
                        tls_key: str | Path | None = None, mtls: bool = True, verify_name: bool = True,
-                       gossip: bool = True, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+                       gossip: bool = True, extra: dict[str, Any] | None = None,
+                       peer_names: Sequence[str] = ()) -> dict[str, Any]:
     """The zenoh configuration (as a dict) these options mean; see the module docstring."""
     for ep in [*listen, *connect]:
         if not isinstance(ep, str) or "/" not in ep:
@@ -80,6 +122,11 @@ def build_zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = (), 
             tls.update(listen_certificate=str(tls_cert), listen_private_key=str(tls_key),
                        connect_certificate=str(tls_cert), connect_private_key=str(tls_key))
         cfg["transport"]["link"]["tls"] = tls
+    if peer_names:
+        if not (mtls and tls_cert is not None):
+            raise TransportError("peer_names binds robot ids to certificate names: it needs TLS with mtls=True and "
+                                 "this robot's certificate")
+        cfg["access_control"] = access_control(peer_names)
     if extra:
         _merge(cfg, extra)
     return cfg
@@ -103,20 +150,22 @@ class ZenohTransport(InboxTransport):
                  tls_key: str | None = None, mtls: bool = True, verify_name: bool = True, gossip: bool = True,
                  clock: Callable[[], float] = time.time, max_age_s: float = DEFAULT_MAX_AGE_S,
                  max_future_s: float = DEFAULT_MAX_FUTURE_S, max_bytes: int = DEFAULT_MAX_BYTES,
-                 queue_len: int = DEFAULT_QUEUE_LEN, zenoh_config: dict[str, Any] | None = None) -> None:
+                 queue_len: int = DEFAULT_QUEUE_LEN, zenoh_config: dict[str, Any] | None = None,
+                 peer_names: Sequence[str] = ()) -> None:
         try:
             import zenoh
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise TransportError("the zenoh transport needs eclipse-zenoh: "
                                  "pip install 'target-tracker[fleet]'") from exc
-        if not isinstance(robot, str) or not robot or any(c in robot for c in "/*$?# "):
-            raise TransportError(f"robot id {robot!r} must be non-empty with no key-expression characters")
-        self.robot = robot
+        self.robot = _check_robot_id(robot)
+        if peer_names and robot not in peer_names:
+            raise TransportError(f"peer_names {list(peer_names)} does not list this robot, {robot!r}: its peers "
+                                 "would refuse everything it sends")
         self.clock = clock
         self.lease_s = float(lease_s)
         self.stats = TransportStats()
         self.config = build_zenoh_config(listen, connect, lease_s, tls_root_ca, tls_cert, tls_key, mtls,
-                                         verify_name, gossip, zenoh_config)
+                                         verify_name, gossip, zenoh_config, peer_names)
         self._inbox = Inbox(robot, self.stats, clock, max_age_s, max_future_s, max_bytes, queue_len)
         self._alive: set[str] = set()
         self._alive_lock = threading.Lock()
@@ -170,9 +219,13 @@ class ZenohTransport(InboxTransport):
         self._publisher.put(msg.encode())
         self.stats.sent += 1
 
-    def publish_raw(self, data: bytes) -> None:
-        """Put raw bytes on this robot's key (fault injection for tests; not part of :class:`Transport`)."""
-        self._publisher.put(bytes(data))
+    def publish_raw(self, data: bytes, as_robot: str | None = None) -> None:
+        """Put raw bytes on this robot's key, or on ``as_robot``'s (fault and forgery injection for tests; not
+        part of :class:`Transport`)."""
+        if as_robot is None:
+            self._publisher.put(bytes(data))
+        else:
+            self._session.put(estimate_key(_check_robot_id(as_robot)), bytes(data))
 
     def peers_alive(self, now: float | None = None) -> set[str]:
         """Peers whose liveliness token is up (``now`` is accepted for the protocol; zenoh's lease decides)."""

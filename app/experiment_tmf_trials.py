@@ -1,0 +1,177 @@
+"""The TMF experiment over drawn stances: ``target-tracker experiment tmf --trials N``.
+
+One run of ``tmf_two_robots`` is one person standing one way at each range. Every estimator here measures
+some body point rather than the body's centre (stereo: the features' median, which at close range sits on the
+hip line; the O-D fusion: the legs' silhouette, seen in perspective), so each single run's error is mostly a
+fixed, stance-dependent offset, and whether MAP beats both single sensors in that run depends on the signs of
+two offsets. Turning the person by 10 degrees at close range moves the stereo error from -2.9 to +13.9 mm.
+A claim about the methods is a claim over stances, so ``--trials`` draws them: trial ``k`` turns the person
+on the spot at every pause by an angle drawn from N(0, ``stance_sd_deg``) (clipped to two sd) and renders with
+scenario seed ``seed + 1 + k`` (clothing texture and noise). Means over trials, with 95 % bootstrap intervals,
+are compared; the goals are judged on those means. Trials run in ``jobs`` processes; the result does not
+depend on ``jobs``.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import multiprocessing
+import os
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+RANGE_METHODS = ("stereo", "od_fusion", "average", "map")
+OCCLUSION_METHODS = ("stereo", "od_fusion", "weighted")
+DEFAULT_STANCE_SD_DEG = 15.0
+BOOTSTRAP = 2000
+
+
+def trial_scenario(scenario, k: int, stance_sd_deg: float = DEFAULT_STANCE_SD_DEG):
+    """Trial ``k`` of ``scenario``: the target turned at every waypoint by a drawn angle, the seed moved on."""
+    if scenario.target is None:
+        raise ValueError(f"scenario {scenario.name!r} has no target to turn")
+    rng = np.random.default_rng([int(scenario.seed), 7001, int(k)])
+    n = len(scenario.target.waypoints_m)
+    turns = np.clip(rng.normal(0.0, stance_sd_deg, n), -2.0 * stance_sd_deg, 2.0 * stance_sd_deg)
+    target = dataclasses.replace(scenario.target, pause_turn_deg=tuple(round(float(a), 3) for a in turns))
+    return dataclasses.replace(scenario, seed=int(scenario.seed) + 1 + int(k), target=target)
+
+
+def _one_trial(k: int, stance_sd_deg: float, max_ticks: int | None, od_right: bool) -> dict:
+    from app.experiment_tmf import SCENARIO, run_experiment
+    from sim_fixtures.scenario import load_scenario
+
+    scenario = trial_scenario(load_scenario(SCENARIO), k, stance_sd_deg)
+    out = run_experiment(max_ticks=max_ticks, progress=False, od_right=od_right, scenario=scenario)
+    out["trial"] = k
+    out["seed"] = scenario.seed
+    out["pause_turn_deg"] = list(scenario.target.pause_turn_deg)
+    out["occlusion"].pop("ticks", None)
+    out.pop("paper", None)
+    return out
+
+
+def _interval(values: np.ndarray, rng: np.random.Generator) -> list[float]:
+    if len(values) < 2:
+        return [float(values[0]), float(values[0])] if len(values) else [float("nan")] * 2
+    means = values[rng.integers(0, len(values), (BOOTSTRAP, len(values)))].mean(axis=1)
+    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+
+
+def summarise_trials(trials: list[dict], stance_sd_deg: float) -> dict:
+    """Means over trials (each trial's own mean, so every trial counts once) with 95 % bootstrap intervals."""
+    rng = np.random.default_rng(12345)
+    ranges: dict[str, dict[str, Any]] = {}
+    for name in ("close", "medium", "long"):
+        used = [t for t in trials if t["ranges"][name]["n"] and all(
+            t["ranges"][name][f"{m}_mm"] is not None for m in RANGE_METHODS)]
+        entry: dict[str, Any] = {"n_trials": len(used), "n": int(sum(t["ranges"][name]["n"] for t in used))}
+        for m in RANGE_METHODS:
+            v = np.array([t["ranges"][name][f"{m}_mm"] for t in used], float)
+            entry[f"{m}_mm"] = float(v.mean()) if len(v) else None
+            entry[f"{m}_ci95"] = _interval(v, rng) if len(v) else None
+        entry["map_wins"] = sum(
+            1 for t in used if t["ranges"][name]["map_mm"] < min(t["ranges"][name]["stereo_mm"],
+                                                                  t["ranges"][name]["od_fusion_mm"]))
+        ranges[name] = entry
+    used = [t for t in trials if t["occlusion"]["n"] and all(
+        t["occlusion"][f"{m}_mm"] is not None for m in OCCLUSION_METHODS)]
+    occlusion: dict[str, Any] = {"n_trials": len(used), "n": int(sum(t["occlusion"]["n"] for t in used))}
+    for m in OCCLUSION_METHODS:
+        v = np.array([t["occlusion"][f"{m}_mm"] for t in used], float)
+        occlusion[f"{m}_mm"] = float(v.mean()) if len(v) else None
+        occlusion[f"{m}_ci95"] = _interval(v, rng) if len(v) else None
+    occlusion["weighted_wins"] = sum(
+        1 for t in used if t["occlusion"]["weighted_mm"] <= min(t["occlusion"]["stereo_mm"],
+                                                                 t["occlusion"]["od_fusion_mm"]))
+    goals: dict[str, bool] = {}
+    for name, e in ranges.items():
+        if e["n_trials"]:
+            goals[f"map_below_both_{name}"] = bool(e["map_mm"] < min(e["stereo_mm"], e["od_fusion_mm"]))
+    if occlusion["n_trials"]:
+        goals["weighted_at_or_below_better_single"] = bool(
+            occlusion["weighted_mm"] <= min(occlusion["stereo_mm"], occlusion["od_fusion_mm"]) + 1e-9)
+    per_trial = [
+        {
+            "trial": t["trial"],
+            "seed": t["seed"],
+            "pause_turn_deg": t["pause_turn_deg"],
+            "ranges": {n: {k: t["ranges"][n][k] for k in ("n", *(f"{m}_mm" for m in RANGE_METHODS))}
+                       for n in ("close", "medium", "long")},
+            "occlusion": {k: t["occlusion"][k] for k in ("n", *(f"{m}_mm" for m in OCCLUSION_METHODS))},
+        }
+        for t in trials
+    ]
+    return {"ranges": ranges, "occlusion": occlusion, "goals": goals,
+            "trials": {"n": len(trials), "stance_sd_deg": stance_sd_deg, "per_trial": per_trial}}
+
+
+def run_trials(n: int, stance_sd_deg: float = DEFAULT_STANCE_SD_DEG, jobs: int | None = None,
+               max_ticks: int | None = None, od_right: bool = False, progress: bool = True) -> dict:
+    if n < 1:
+        raise ValueError(f"trials must be at least 1, got {n}")
+    if not (stance_sd_deg >= 0.0 and np.isfinite(stance_sd_deg)):
+        raise ValueError(f"stance_sd_deg must be a finite angle >= 0, got {stance_sd_deg}")
+    jobs = max(1, min(n, jobs if jobs is not None else min(2, os.cpu_count() or 1)))
+    t0 = time.perf_counter()
+    results: dict[int, dict] = {}
+    if jobs == 1:
+        for k in range(n):
+            results[k] = _one_trial(k, stance_sd_deg, max_ticks, od_right)
+            _report(progress, len(results), n, t0)
+    else:
+        ctx = multiprocessing.get_context("spawn")  # a fresh interpreter per worker: no forked onnxruntime state
+        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futures = {pool.submit(_one_trial, k, stance_sd_deg, max_ticks, od_right): k for k in range(n)}
+            for f in cf.as_completed(futures):
+                results[futures[f]] = f.result()
+                _report(progress, len(results), n, t0)
+    if progress:
+        print(file=sys.stderr)
+    trials = [results[k] for k in range(n)]
+    out = summarise_trials(trials, stance_sd_deg)
+    out["wall_s"] = time.perf_counter() - t0
+    out["ticks"] = trials[0]["ticks"]
+    return out
+
+
+def _report(progress: bool, done: int, n: int, t0: float) -> None:
+    if progress:
+        print(f"\rtmf: trial {done}/{n} done ({time.perf_counter() - t0:.0f} s)", end="", file=sys.stderr, flush=True)
+
+
+def _ci(e: dict, m: str) -> str:
+    v, ci = e.get(f"{m}_mm"), e.get(f"{m}_ci95")
+    if v is None:
+        return f"{'n/a':>19s}"
+    return f"{v:5.1f} [{ci[0]:5.1f},{ci[1]:5.1f}]"
+
+
+def format_trials(out: dict) -> str:
+    tr = out["trials"]
+    lines = [
+        f"TMF over {tr['n']} drawn stances (turn at each pause ~ N(0, {tr['stance_sd_deg']:g} deg), seed moved on): "
+        "mean over trials of |distance error| (mm) [95 % bootstrap interval]",
+        f"{'range':8s} {'trials':>6s} | {'stereo':>19s} | {'O-D fusion':>19s} | {'average':>19s} | {'MAP':>19s} | "
+        "MAP below both",
+    ]
+    for name in ("close", "medium", "long"):
+        e = out["ranges"][name]
+        lines.append(f"{name:8s} {e['n_trials']:6d} | " + " | ".join(_ci(e, m) for m in RANGE_METHODS)
+                     + f" | {e['map_wins']}/{e['n_trials']} trials")
+    o = out["occlusion"]
+    lines += [
+        "",
+        f"occlusion ({o['n_trials']} trials): " + ", ".join(
+            f"{label} {_ci(o, m).strip()}" for label, m in (("stereo", "stereo"), ("O-D fusion", "od_fusion"),
+                                                             ("weighted", "weighted")))
+        + f"; weighted at or below both in {o['weighted_wins']}/{o['n_trials']} trials",
+        "",
+        "goals (on the means over trials): "
+        + (", ".join(f"{k}={'met' if v else 'MISSED'}" for k, v in out["goals"].items()) or "n/a"),
+    ]
+    return "\n".join(lines)

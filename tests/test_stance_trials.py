@@ -1,0 +1,137 @@
+"""Stance trials of the TMF experiment: the simulator's turn at a pause, the trial draw, the summary over trials."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from app import experiment_tmf_trials as trials
+from sim_fixtures.scenario import load_scenario
+from sim_fixtures.world import ScriptedPath
+
+
+def test_turn_applies_only_while_paused_at_its_waypoint():
+    path = ScriptedPath([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)], 0.5, False, pause_s=2.0, start_delay_s=1.0,
+                        pause_turn_deg=(30.0, -45.0))
+    x, y, h, v, _ = path.state(0.5)  # before the start delay ends: at waypoint 0, turned by 30 degrees
+    assert (x, y, v) == (0.0, 0.0, 0.0) and math.degrees(h) == pytest.approx(30.0)
+    _, _, h, v, _ = path.state(1.0 + 1.0)  # walking the first leg: the walking direction
+    assert v == 0.5 and h == pytest.approx(0.0)
+    x, y, h, v, _ = path.state(1.0 + 2.0 + 1.0)  # paused at waypoint 1: turned by -45 degrees
+    assert (x, y, v) == (1.0, 0.0, 0.0) and math.degrees(h) == pytest.approx(-45.0)
+    _, _, h, v, _ = path.state(1.0 + 4.0 + 1.0)  # second leg: walking north
+    assert v == 0.5 and math.degrees(h) == pytest.approx(90.0)
+    _, _, h, v, _ = path.state(100.0)  # at the last waypoint, no turn given: the walking direction
+    assert v == 0.0 and math.degrees(h) == pytest.approx(90.0)
+
+
+def test_no_turns_leave_the_path_unchanged():
+    pts = [(0.0, 0.0), (2.0, 1.0), (3.0, 3.0)]
+    a, b = ScriptedPath(pts, 0.4, True, 1.0), ScriptedPath(pts, 0.4, True, 1.0, pause_turn_deg=())
+    for t in (0.0, 1.3, 5.6, 7.0, 12.9, 30.1):
+        assert a.state(t) == b.state(t)
+
+
+def test_there_and_back_turns_at_both_ends():
+    path = ScriptedPath([(0.0, 0.0), (1.0, 0.0)], 1.0, True, pause_s=1.0, pause_turn_deg=(10.0, 20.0))
+    assert math.degrees(path.state(1.5)[2]) == pytest.approx(20.0)  # paused at waypoint 1, facing +x, turned 20
+    assert math.degrees(path.state(3.5)[2]) == pytest.approx(-170.0)  # back at waypoint 0, facing -x, turned 10
+
+
+def test_trial_scenarios_are_deterministic_and_distinct():
+    base = load_scenario("tmf_two_robots")
+    a, b, c = (trials.trial_scenario(base, k) for k in (0, 0, 1))
+    assert a == b and a != c
+    assert a.seed == base.seed + 1 and c.seed == base.seed + 2
+    turns = a.target.pause_turn_deg
+    assert len(turns) == len(base.target.waypoints_m)
+    assert all(abs(t) <= 2 * trials.DEFAULT_STANCE_SD_DEG for t in turns) and any(t != 0.0 for t in turns)
+    still = trials.trial_scenario(base, 3, stance_sd_deg=0.0)
+    assert set(still.target.pause_turn_deg) == {0.0}
+    assert dataclasses.replace(still, seed=base.seed, target=base.target) == base
+
+
+def _fake(k: int, s: float, o: float, a: float, m: float, occ=(30.0, 8.0, 6.0)) -> dict:
+    rng = {"n": 10, "stereo_mm": s, "od_fusion_mm": o, "average_mm": a, "map_mm": m}
+    empty = {"n": 0, "stereo_mm": None, "od_fusion_mm": None, "average_mm": None, "map_mm": None}
+    return {
+        "trial": k, "seed": 32 + k, "pause_turn_deg": [0.0],
+        "ranges": {"close": dict(rng), "medium": dict(rng), "long": empty},
+        "occlusion": {"n": 5, "stereo_mm": occ[0], "od_fusion_mm": occ[1], "weighted_mm": occ[2]},
+    }
+
+
+def test_summary_means_intervals_wins_and_goals():
+    out = trials.summarise_trials([_fake(0, 4.0, 2.0, 3.0, 1.0), _fake(1, 2.0, 6.0, 4.0, 3.0)], 15.0)
+    close = out["ranges"]["close"]
+    assert close["n_trials"] == 2 and close["n"] == 20
+    assert close["stereo_mm"] == pytest.approx(3.0) and close["od_fusion_mm"] == pytest.approx(4.0)
+    assert close["map_mm"] == pytest.approx(2.0)
+    lo, hi = close["map_ci95"]
+    assert 1.0 <= lo <= 2.0 <= hi <= 3.0
+    assert close["map_wins"] == 1  # trial 1: MAP 3.0 is not below stereo 2.0
+    assert out["ranges"]["long"]["n_trials"] == 0 and out["ranges"]["long"]["map_mm"] is None
+    assert out["goals"] == {"map_below_both_close": True, "map_below_both_medium": True,
+                            "weighted_at_or_below_better_single": True}
+    assert out["occlusion"]["weighted_wins"] == 2
+    worse = trials.summarise_trials([_fake(0, 4.0, 2.0, 3.0, 2.5, occ=(30.0, 8.0, 9.0))], 15.0)
+    assert worse["goals"]["map_below_both_close"] is False
+    assert worse["goals"]["weighted_at_or_below_better_single"] is False
+
+
+def test_trials_do_not_depend_on_the_number_of_jobs():
+    one = trials.run_trials(2, max_ticks=12, jobs=1, progress=False)
+    two = trials.run_trials(2, max_ticks=12, jobs=2, progress=False)
+    assert one["trials"]["per_trial"] == two["trials"]["per_trial"]
+    assert one["ranges"]["long"]["n_trials"] == 2 and one["ranges"]["long"]["n"] >= 20
+    assert [t["seed"] for t in one["trials"]["per_trial"]] == [32, 33]
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(ValueError, match="trials must be at least 1"):
+        trials.run_trials(0)
+    with pytest.raises(ValueError, match="stance_sd_deg"):
+        trials.run_trials(1, stance_sd_deg=float("nan"))
+
+
+@pytest.mark.slow
+def test_map_beats_both_sensors_at_medium_and_long_range_over_stances():
+    """Over eight drawn stances (the static ranges only), MAP's mean distance error is below both single sensors'
+    at medium and long range (measured: 4.0 against 11.5 / 5.3 mm and 2.9 against 20.5 / 8.0 mm). Close range
+    is not claimed: when the person is turned, the stereo features sit on the far edge of the torso's underside
+    and stereo is off by up to 100 mm with a claimed covariance that does not cover it."""
+    out = trials.run_trials(8, max_ticks=170, progress=False)
+    assert out["goals"]["map_below_both_medium"] and out["goals"]["map_below_both_long"]
+    for name in ("medium", "long"):
+        e = out["ranges"][name]
+        assert e["n_trials"] == 8 and e["map_wins"] >= 5
+        assert e["map_mm"] < e["average_mm"]
+
+
+def test_plot_shows_every_panel(tmp_path):
+    from app.viz.plot_trials import draw_trials, write_trials_plot
+
+    out = trials.summarise_trials([_fake(0, 4.0, 2.0, 3.0, 1.0), _fake(1, 20.0, 6.0, 4.0, 3.0)], 15.0)
+    img = draw_trials(out)
+    assert img.ndim == 3 and img.shape[1] == 4 * 300 and img.shape[0] > 360
+    assert (img < 250).mean() > 0.02  # drawn, not blank
+    write_trials_plot(out, str(tmp_path / "t.png"))
+    assert (tmp_path / "t.png").stat().st_size > 1000
+    with pytest.raises(OSError, match="could not write"):
+        write_trials_plot(out, str(tmp_path / "missing" / "t.png"))
+
+
+def test_cli_refuses_bad_trial_options(capsys):
+    import argparse
+
+    from app import experiment_tmf as tmf
+
+    p = argparse.ArgumentParser()
+    tmf.add_arguments(p)
+    assert tmf.run(p.parse_args(["--trials", "0"])) == 2
+    assert tmf.run(p.parse_args(["--trials", "2", "--plot", "out.txt"])) == 2
+    assert tmf.run(p.parse_args(["--plot", "out.png"])) == 2
+    err = capsys.readouterr().err
+    assert "--trials" in err and "expected a .png" in err and "--plot needs --trials" in err
