@@ -639,15 +639,16 @@ def run(args: argparse.Namespace) -> int:
     if trials is not None:
         from app.experiment_tmf_trials import format_trials, run_trials
 
-        sd, jobs = getattr(args, "stance_sd_deg", 15.0), getattr(args, "jobs", None)
-        if trials < 1 or not (math.isfinite(sd) and sd >= 0.0) or (jobs is not None and jobs < 1):
-            print("--trials and --jobs must be at least 1, --stance-sd-deg a finite angle >= 0", file=sys.stderr)
-            return 2
         plot = getattr(args, "plot", None)
         if plot and not plot.lower().endswith((".png", ".jpg", ".jpeg")):
             print(f"--plot {plot}: expected a .png or .jpg file", file=sys.stderr)
             return 2
-        out = run_trials(trials, sd, jobs=jobs, max_ticks=max_ticks, od_right=od_right, progress=progress)
+        sd, jobs = getattr(args, "stance_sd_deg", 15.0), getattr(args, "jobs", None)
+        try:
+            out = run_trials(trials, sd, jobs=jobs, max_ticks=max_ticks, od_right=od_right, progress=progress)
+        except ValueError as exc:  # the arguments are checked before any trial starts
+            print(f"--trials: {exc}", file=sys.stderr)
+            return 2
         out["paper"] = PAPER
         if plot:
             from app.viz.plot_trials import write_trials_plot

@@ -62,32 +62,28 @@ def _interval(values: np.ndarray, rng: np.random.Generator) -> list[float]:
     return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
 
 
+def _means(parts: list[dict[str, Any]], methods: tuple[str, ...], rng: np.random.Generator) -> tuple[dict, list]:
+    """Mean and interval per method over the trials' ``parts`` (one range or the occlusion) where every method
+    gave a figure; also returns those parts."""
+    used = [p for p in parts if p["n"] and all(p[f"{m}_mm"] is not None for m in methods)]
+    entry: dict[str, Any] = {"n_trials": len(used), "n": int(sum(p["n"] for p in used))}
+    for m in methods:
+        v = np.array([p[f"{m}_mm"] for p in used], float)
+        entry[f"{m}_mm"] = float(v.mean()) if len(v) else None
+        entry[f"{m}_ci95"] = _interval(v, rng) if len(v) else None
+    return entry, used
+
+
 def summarise_trials(trials: list[dict], stance_sd_deg: float) -> dict:
     """Means over trials (each trial's own mean, so every trial counts once) with 95 % bootstrap intervals."""
     rng = np.random.default_rng(12345)
     ranges: dict[str, dict[str, Any]] = {}
     for name in ("close", "medium", "long"):
-        used = [t for t in trials if t["ranges"][name]["n"] and all(
-            t["ranges"][name][f"{m}_mm"] is not None for m in RANGE_METHODS)]
-        entry: dict[str, Any] = {"n_trials": len(used), "n": int(sum(t["ranges"][name]["n"] for t in used))}
-        for m in RANGE_METHODS:
-            v = np.array([t["ranges"][name][f"{m}_mm"] for t in used], float)
-            entry[f"{m}_mm"] = float(v.mean()) if len(v) else None
-            entry[f"{m}_ci95"] = _interval(v, rng) if len(v) else None
-        entry["map_wins"] = sum(
-            1 for t in used if t["ranges"][name]["map_mm"] < min(t["ranges"][name]["stereo_mm"],
-                                                                  t["ranges"][name]["od_fusion_mm"]))
+        entry, used = _means([t["ranges"][name] for t in trials], RANGE_METHODS, rng)
+        entry["map_wins"] = sum(1 for p in used if p["map_mm"] < min(p["stereo_mm"], p["od_fusion_mm"]))
         ranges[name] = entry
-    used = [t for t in trials if t["occlusion"]["n"] and all(
-        t["occlusion"][f"{m}_mm"] is not None for m in OCCLUSION_METHODS)]
-    occlusion: dict[str, Any] = {"n_trials": len(used), "n": int(sum(t["occlusion"]["n"] for t in used))}
-    for m in OCCLUSION_METHODS:
-        v = np.array([t["occlusion"][f"{m}_mm"] for t in used], float)
-        occlusion[f"{m}_mm"] = float(v.mean()) if len(v) else None
-        occlusion[f"{m}_ci95"] = _interval(v, rng) if len(v) else None
-    occlusion["weighted_wins"] = sum(
-        1 for t in used if t["occlusion"]["weighted_mm"] <= min(t["occlusion"]["stereo_mm"],
-                                                                 t["occlusion"]["od_fusion_mm"]))
+    occlusion, used = _means([t["occlusion"] for t in trials], OCCLUSION_METHODS, rng)
+    occlusion["weighted_wins"] = sum(1 for p in used if p["weighted_mm"] <= min(p["stereo_mm"], p["od_fusion_mm"]))
     goals: dict[str, bool] = {}
     for name, e in ranges.items():
         if e["n_trials"]:
@@ -116,7 +112,9 @@ def run_trials(n: int, stance_sd_deg: float = DEFAULT_STANCE_SD_DEG, jobs: int |
         raise ValueError(f"trials must be at least 1, got {n}")
     if not (stance_sd_deg >= 0.0 and np.isfinite(stance_sd_deg)):
         raise ValueError(f"stance_sd_deg must be a finite angle >= 0, got {stance_sd_deg}")
-    jobs = max(1, min(n, jobs if jobs is not None else min(2, os.cpu_count() or 1)))
+    if jobs is not None and jobs < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs}")
+    jobs = min(n, jobs if jobs is not None else min(2, os.cpu_count() or 1))
     t0 = time.perf_counter()
     results: dict[int, dict] = {}
     if jobs == 1:

@@ -94,6 +94,8 @@ def test_bad_arguments_are_refused():
         trials.run_trials(0)
     with pytest.raises(ValueError, match="stance_sd_deg"):
         trials.run_trials(1, stance_sd_deg=float("nan"))
+    with pytest.raises(ValueError, match="jobs must be at least 1"):
+        trials.run_trials(1, jobs=0)
 
 
 @pytest.mark.slow
