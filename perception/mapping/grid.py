@@ -200,17 +200,24 @@ class OccupancyGrid:
     def is_occupied(self, xy) -> bool:
         return self.state(xy) == OCCUPIED
 
-    def _any_occupied_within(self, xy: np.ndarray, radius_m: float) -> bool:
+    def _window(self, xy, radius_m: float) -> tuple[int, int, int, int] | None:
+        """Rows ``r0:r1`` and columns ``c0:c1`` of the square of cells within ``radius_m`` of ``xy``, clipped to
+        the grid; None when nothing of it lies on the grid."""
         c, r = self.to_cell(xy)
         k = int(math.ceil(radius_m / self.resolution))
         rows, cols = self.shape
         r0, r1, c0, c1 = max(r - k, 0), min(r + k + 1, rows), max(c - k, 0), min(c + k + 1, cols)
-        if r1 <= r0 or c1 <= c0:
+        return None if r1 <= r0 or c1 <= c0 else (r0, r1, c0, c1)
+
+    def _any_occupied_within(self, xy: np.ndarray, radius_m: float) -> bool:
+        win = self._window(xy, radius_m)
+        if win is None:
             return False
-        win = self.log_odds[r0:r1, c0:c1] > self.l_occ_thresh
-        if not win.any():
+        r0, r1, c0, c1 = win
+        occ = self.log_odds[r0:r1, c0:c1] > self.l_occ_thresh
+        if not occ.any():
             return False
-        yy, xx = np.nonzero(win)
+        yy, xx = np.nonzero(occ)
         centres = self.cell_centre(np.stack([xx + c0, yy + r0], axis=1))
         return bool(np.any(np.hypot(*(centres - xy).T) <= radius_m))
 
@@ -234,12 +241,10 @@ class OccupancyGrid:
     def nearest_free(self, xy, max_radius_m: float = 2.0, clearance_m: float = 0.0) -> np.ndarray | None:
         """The centre of the known-free cell nearest ``xy`` within ``max_radius_m`` whose surroundings within
         ``clearance_m`` hold no occupied cell; None when there is none (e.g. a goal inside a wall)."""
-        c, r = self.to_cell(xy)
-        k = int(math.ceil(max_radius_m / self.resolution))
-        rows, cols = self.shape
-        r0, r1, c0, c1 = max(r - k, 0), min(r + k + 1, rows), max(c - k, 0), min(c + k + 1, cols)
-        if r1 <= r0 or c1 <= c0:
+        win = self._window(xy, max_radius_m)
+        if win is None:
             return None
+        r0, r1, c0, c1 = win
         lo = self.log_odds[r0:r1, c0:c1]
         ok = lo < self.l_free_thresh
         if clearance_m > 0:
