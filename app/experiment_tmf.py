@@ -27,16 +27,17 @@ on ``ir_left``, ``ir_right`` and the ring image:
    (with ``--od-right``, when ``ir_right`` also detects the person, a third source: the O-D ray with the
    ``ir_right`` ray; off by default, its error is correlated with the O-D fusion's). Each source's own
    covariance is a first-order propagation of its measurement noise (``_stereo_cov``: disparity noise and
-   the inlier depths' spread in depth, the feature columns' spread laterally, both whole: the features sit
-   on a few body parts, not around the axis, so their number does not shrink the offset of their median;
-   ``_ray_cov``: ``RAY_SIGMA_PX`` on both image axes of both pixels), scaled per source and principal axis
-   by :class:`perception.fusion.CovarianceScale`, learnt online by maximum likelihood from each source's
-   residual against the fusion of the others (never from ground truth). The residual-learnt variances
-   of ``SensorAccuracy`` are not used (``blend=0``): with two sources they only see the sum of the two
-   variances and drift to an equal split, which made MAP 13.6 mm at close range where stereo alone is
-   2.9 mm. Two things made the close-range MAP lose before: that split, and ``_ray_cov`` perturbing only
-   u, which for the ring camera (person left or right of the image centre) is the radial direction, so
-   the O-D fusion claimed 6 mm where its error is 20 mm.
+   the inlier depths' spread in depth, the feature columns' spread laterally, both whole, plus the body-point
+   offset; ``_ray_cov``: the person-centre pixel noise on both image axes of both pixels), with the noise
+   model's parameters (:class:`NoiseModel`) calibrated against the truth on stances the evaluation never uses
+   (``--calibrate``, :mod:`app.experiment_tmf_calibrate`; mean NEES 2 there). MAP then weighs each source's
+   likelihood by its eq. 6 reliability weight (``MAP_RELIABILITY``: the covariance divided by the weight), so a
+   sensor that sees few features of the person now counts for less: the paper's MAP "according to the
+   reliability of the sensors". Nothing learnt online scales the covariances (``blend=0``, no
+   ``CovarianceScale``): with two sources no learner can tell which one is wrong (see ``MAP_BLEND``). Two
+   things made the close-range MAP lose before: the equal split, and ``_ray_cov`` perturbing only u, which
+   for the ring camera (person left or right of the image centre) is the radial direction, so the O-D fusion
+   claimed 6 mm where its error is 20 mm.
 
    Close range cannot be won on the distance error by any convex blend: stereo and the O-D fusion both
    come out short in depth (-2.9 and -8.4 mm; the O-D bias is perspective: the legs' silhouette, the
@@ -53,7 +54,10 @@ Occlusion (Table V): the reliability weights of :class:`perception.reliability.R
 nothing) and ``n_od`` = the minimum-eigenvalue features (``cv2.goodFeaturesToTrack``, the same
 settings and warm-pixel mask as the stereo module) in the ring-image detection box (0 without one).
 The window slides over every tick (15 ticks = 1.5 s), so during the occlusion it holds the occlusion's
-own counts.
+own counts. The weighted position multiplies each count weight by the sensor's share in that tick's MAP
+fusion and renormalises (:meth:`perception.reliability.ReliabilityWeights.scaled`; the paper: "the MAP
+estimation will also be proportionally applied to the visual weighted target position"); the counts alone
+(``weighted_eq6``) give stereo 28 % where it ranges 5 times worse than the O-D fusion.
 
 Geometry: the robots are static, calibrated rigs in the paper, so the simulator's ground-truth
 robot poses (``bundle.truth.robot_pose``) place the cameras. The distance is measured on the ground
@@ -75,6 +79,7 @@ import json
 import math
 import sys
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import cv2
@@ -83,7 +88,7 @@ import numpy as np
 from perception.cameras import camera_from_info
 from perception.detectors.registry import create_detector
 from perception.fleet_fusion import flat_ray
-from perception.fusion import CovarianceScale, MapFuser, SensorAccuracy, SensorEstimate, covariance_intersection, nees
+from perception.fusion import MapFuser, SensorAccuracy, SensorEstimate, covariance_intersection, nees
 from perception.reliability import ReliabilityWeights
 from perception.stereo_thermal import StereoConfig, locate_person
 from perception.triangulation import pixel_ray, triangulate
@@ -98,7 +103,6 @@ OD_SEES_VISIBLE = 0.3
 MIN_SCORE = 0.5  # detections below this are ignored (the ring image shows the other robot at ~0.3)
 STEREO_DISPARITY_SIGMA_PX = 0.5
 STEREO_LATERAL_FLOOR_PX = 2.0  # least column noise of the stereo position (it also gets the median's standard error)
-RAY_SIGMA_PX = 2.0  # person-centre noise for the ray estimates, on each image axis of both cameras
 RELIABILITY_WINDOW = 15
 CENTRE_METHOD = "warm"  # "warm": heat-signature centre in the detection box; "box": the box centre
 # MAP may also fuse the O-D ray x ir_right ray when ir_right detects the person (--od-right). Off by default: it
@@ -108,12 +112,45 @@ CENTRE_METHOD = "warm"  # "warm": heat-signature centre in the detection box; "b
 # --od-right: 3.8 / 2.9 / 1.6 mm).
 USE_OD_RIGHT = False
 OD_PAIR_CI = True
-# MapFuser blend 0: with two sources the residual-learnt variances (SensorAccuracy) cannot tell which one is wrong and
-# drift to an equal split (blend 0.5 gave 13.6 mm at close range, where stereo alone is 2.9 mm). Each source's own
-# covariance, scaled by CovarianceScale (learnt by maximum likelihood from the leave-one-out residuals), decides.
+# MapFuser blend 0 and no CovarianceScale: with two sources, neither learner can tell which one is wrong. The
+# residual-learnt variances (SensorAccuracy) see only the sum of the two and drift to an equal split (blend 0.5 gave
+# 13.6 mm at close range, where stereo alone is 2.9 mm); CovarianceScale, fitting per-source scales to the one
+# disagreement vector, blames whichever claims more variance along it (a turned person, stereo 100 mm long: it
+# scaled the O-D fusion's depth variance by 12 and stereo's by 0.4, MAP 58 mm where the O-D fusion was 3 mm). Each
+# source's own covariance, from a calibrated noise model (NoiseModel), and its eq. 6 reliability decide.
 MAP_BLEND = 0.0
-SCALE_RATE = 0.05  # CovarianceScale step (a time constant of about 20 ticks, as SensorAccuracy's alpha here)
-SCALE_SHRINK = 0.01  # pull back towards the claimed covariances (about 100 ticks)
+
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """The estimators' noise models. Calibrated once against the simulator's truth, on stances that the evaluation
+    never uses (``experiment tmf --calibrate``: trials 1000-1007), as a lab would with motion capture; the fusion
+    itself never sees the truth.
+
+    ``ray_sigma_px``: the person-centre noise of the ray estimates, on each image axis of both cameras.
+    ``stereo_body_depth_m`` / ``stereo_body_lateral_m``: the spread of the offset between the stereo features'
+    median and the body's centre, along and across the line of sight (see :func:`_stereo_cov`).
+    """
+
+    ray_sigma_px: float = 1.812
+    stereo_body_depth_m: float = 0.0083
+    stereo_body_lateral_m: float = 0.0195
+
+    def __post_init__(self) -> None:
+        for name in ("ray_sigma_px", "stereo_body_depth_m", "stereo_body_lateral_m"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                raise ValueError(f"NoiseModel.{name} must be a finite number >= 0, got {v!r}")
+        if self.ray_sigma_px <= 0:
+            raise ValueError(f"NoiseModel.ray_sigma_px must be > 0, got {self.ray_sigma_px}")
+
+
+# MAP weighs each source's likelihood by its eq. 6 reliability weight (its covariance divided by the weight): a
+# sensor that sees few features of the person now (stereo with 5 features on a turned person's torso corners, or
+# under occlusion) counts for less than its covariance alone says.
+MAP_RELIABILITY = True
+MIN_RELIABILITY = 1e-3  # a weight of 0 would make the covariance infinite
 
 # Paper numbers, copied from the text of 000_47c1b75c9cf496a4.txt.
 PAPER: dict[str, Any] = {
@@ -262,8 +299,8 @@ def _intersect(u1, v1, info1, pose1, u2, v2, info2, pose2) -> np.ndarray | None:
     return None if not tri.valid else np.asarray(tri.point[:2], float)
 
 
-def _ray_cov(u1, v1, info1, pose1, u2, v2, info2, pose2, xy) -> np.ndarray | None:
-    """First-order covariance of the planar intersection for RAY_SIGMA_PX of noise on u and on v of both pixels.
+def _ray_cov(u1, v1, info1, pose1, u2, v2, info2, pose2, xy, sigma_px: float) -> np.ndarray | None:
+    """First-order covariance of the planar intersection for ``sigma_px`` of noise on u and on v of both pixels.
 
     Both axes matter: in the ring image the bearing runs along the circle, which is v where the person is left
     or right of the image centre (u there only changes the elevation, which the ground-plane projection drops).
@@ -276,27 +313,40 @@ def _ray_cov(u1, v1, info1, pose1, u2, v2, info2, pose2, xy) -> np.ndarray | Non
             return None
         cols.append((p - xy) / h)
     j = np.stack(cols, axis=1)
-    return j @ j.T * RAY_SIGMA_PX**2 + np.eye(2) * 1e-6
+    return j @ j.T * sigma_px**2 + np.eye(2) * 1e-6
 
 
-def _stereo_cov(res, info, pose, baseline_m: float = 0.2) -> np.ndarray:
-    """Depth: disparity noise and the inlier depths' spread; lateral: the inlier feature columns' spread.
-
-    Both spreads enter whole, not as standard errors (spread / sqrt(n)): the features are not independent draws
-    around the person's axis but sit on a few body parts (the hip line at close range, one arm, the back of a
-    turned torso), so their median is off the axis by up to their spread whatever their number. With the
-    standard errors the stereo covariance claimed 5-20 times too little (NEES 10-19 at medium and close range),
-    and MAP leaned on stereo where the O-D fusion was better.
-    """
+def _stereo_parts(res, info, baseline_m: float) -> tuple[float, float]:
+    """(depth sd, lateral sd) in metres of the features' own noise: disparity noise and the inliers' spreads."""
     z = float(res.depth_m)
     s_depth = math.hypot(z * z / (info.fx * baseline_m) * STEREO_DISPARITY_SIGMA_PX, res.depth_spread_m or 0.0)
     cols = np.asarray(res.points_left, float).reshape(-1, 2)[np.asarray(res.inliers, bool), 0]
     spread_px = 0.0
     if len(cols):
         spread_px = 1.2533 * 1.4826 * float(np.median(np.abs(cols - np.median(cols))))
-    s_lat = z / info.fx * math.hypot(STEREO_LATERAL_FLOOR_PX, spread_px)
+    return s_depth, z / info.fx * math.hypot(STEREO_LATERAL_FLOOR_PX, spread_px)
+
+
+def _view_rotation(pose, info) -> np.ndarray:
+    """World from the camera's ground-plane (depth, lateral) axes."""
     th = float(pose[2]) + float(info.yaw_rad)
-    r = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+    return np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+
+
+def _stereo_cov(parts: tuple[float, float], info, pose, noise: NoiseModel) -> np.ndarray:
+    """The features' own noise (:func:`_stereo_parts`) plus the body-point offset of ``noise``, on the camera's axes.
+
+    The features' spreads enter whole, not as standard errors (spread / sqrt(n)): the features are not independent
+    draws around the person's axis but sit on a few body parts (the hip line or one leg's edges at close range, one
+    arm, the back of a turned torso), so their median is off the axis by up to their spread whatever their number
+    (with the standard errors stereo claimed 5-20 times too little, NEES 10-19). Even whole, the spreads miss the
+    offset of the body part itself: a turned person's features can all sit on one leg, or on the far corners of the
+    torso's underside, 100 mm behind the body's centre with a spread of 10 mm. ``noise.stereo_body_*_m`` is that
+    offset's spread over stances, calibrated against the simulator's truth (``--calibrate``).
+    """
+    s_depth = math.hypot(parts[0], noise.stereo_body_depth_m)
+    s_lat = math.hypot(parts[1], noise.stereo_body_lateral_m)
+    r = _view_rotation(pose, info)
     return r @ np.diag([s_depth**2 + 1e-6, s_lat**2 + 1e-6]) @ r.T
 
 
@@ -341,11 +391,21 @@ def _mean(xs) -> float | None:
 
 # -- the experiment ----------------------------------------------------------------------------------------------
 def run_experiment(
-    max_ticks: int | None = None, progress: bool = True, od_right: bool | None = None, scenario=None
+    max_ticks: int | None = None,
+    progress: bool = True,
+    od_right: bool | None = None,
+    scenario=None,
+    noise: NoiseModel | None = None,
+    reliability: bool | None = None,
+    keep_rows: bool = False,
 ) -> dict:
     """One run of ``scenario`` (default: ``tmf_two_robots`` as written); :mod:`app.experiment_tmf_trials` runs
-    it over drawn stances."""
+    it over drawn stances. ``noise``: the estimators' noise models (default :class:`NoiseModel`, calibrated);
+    ``reliability``: MAP weighs each source's likelihood by its eq. 6 weight (default ``MAP_RELIABILITY``);
+    ``keep_rows``: the result also holds every tick's row (``rows``), with the calibration data (``cal``)."""
     use_od_right = USE_OD_RIGHT if od_right is None else bool(od_right)
+    noise = NoiseModel() if noise is None else noise
+    use_reliability = MAP_RELIABILITY if reliability is None else bool(reliability)
     from sim_fixtures.scenario import load_scenario
     from sim_fixtures.simulator import Simulator
 
@@ -362,7 +422,6 @@ def run_experiment(
         prior="average",
         accuracy=SensorAccuracy(alpha=0.05, initial=0.01, floor=1e-6),
         blend=MAP_BLEND,
-        scale=CovarianceScale(rate=SCALE_RATE, shrink=SCALE_SHRINK),
     )
     rel = ReliabilityWeights(window=RELIABILITY_WINDOW)
 
@@ -388,6 +447,7 @@ def run_experiment(
         est: dict[str, np.ndarray] = {}
         covs: dict[str, np.ndarray] = {}
         n_stereo = 0
+        row_cal: dict[str, Any] = {}
         stereo_ok = False
         if d_left is not None:
             res = locate_person(bs.images["ir_left"], bs.images["ir_right"], d_left.box, i_left, baseline, cfg)
@@ -395,7 +455,11 @@ def run_experiment(
             if res.valid:
                 stereo_ok = True
                 est["stereo"] = _world_of_body(pose_s, res.point_body)
-                covs["stereo"] = _stereo_cov(res, i_left, pose_s, baseline)
+                parts = _stereo_parts(res, i_left, baseline)
+                covs["stereo"] = _stereo_cov(parts, i_left, pose_s, noise)
+                if keep_rows:  # calibration: the error on the camera's axes and the features' own variances
+                    err = _view_rotation(pose_s, i_left).T @ (est["stereo"] - np.array([tgt.x, tgt.y]))
+                    row_cal["stereo"] = [float(err[0]), float(err[1]), parts[0] ** 2, parts[1] ** 2]
         n_od = 0
         if d_omni is not None:
             n_od = _od_features(bo.images["omni"], d_omni.box, cfg)
@@ -410,9 +474,11 @@ def run_experiment(
                 p = _intersect(uo, vo, i_omni, pose_o, up, vp, info, pose_s)
                 if p is None:
                     continue
-                c = _ray_cov(uo, vo, i_omni, pose_o, up, vp, info, pose_s, p)
+                c = _ray_cov(uo, vo, i_omni, pose_o, up, vp, info, pose_s, p, noise.ray_sigma_px)
                 if c is not None:
                     est[name], covs[name] = p, c
+                    if keep_rows and name == "od_fusion":  # calibration: NEES for 1 px of ray noise
+                        row_cal["od_fusion"] = nees(p - np.array([tgt.x, tgt.y]), c) * noise.ray_sigma_px**2
         w_od, w_s = rel.update(n_od, n_stereo)
 
         row: dict[str, Any] = {
@@ -438,13 +504,23 @@ def run_experiment(
             od = ["od"]
         sources = [s for s in ("stereo", *od) if s in map_in]
         if sources:
-            fused = fuser.fuse([SensorEstimate(s, "thermal", map_in[s], covs[s], bs.t) for s in sources])
+            map_covs = {s: covs[s] for s in sources}
+            if use_reliability and "stereo" in map_covs and len(sources) > 1:  # eq. 6 weights as likelihood powers
+                map_covs = {s: c / max(w_s if s == "stereo" else w_od, MIN_RELIABILITY) for s, c in map_covs.items()}
+            fused = fuser.fuse([SensorEstimate(s, "thermal", map_in[s], map_covs[s], bs.t) for s in sources])
             if fused is not None:
                 est["map"] = np.asarray(fused.xy, float)
                 covs["map"] = np.asarray(fused.cov, float)
                 row["map_weights"] = fused.weights
         if "stereo" in est or "od_fusion" in est:
-            est["weighted"] = rel.weighted(est.get("od_fusion"), est.get("stereo"))
+            est["weighted_eq6"] = rel.weighted(est.get("od_fusion"), est.get("stereo"))
+            weights = None
+            shares = row.get("map_weights", {})
+            if "stereo" in shares and "od_fusion" in est:  # the paper's MAP share, applied to the eq. 6 weights
+                od_share = sum(max(shares.get(s, 0.0), 0.0) for s in ("od_fusion", "od"))
+                weights = rel.scaled(od_share, max(shares["stereo"], 0.0))
+                row["w_od_map"] = weights[0]
+            est["weighted"] = rel.weighted(est.get("od_fusion"), est.get("stereo"), weights=weights)
         for name, p in est.items():
             row[f"{name}_signed_mm"] = (float(np.linalg.norm(p - cam_xy)) - true_d) * 1e3
             row[f"{name}_err_mm"] = abs(row[f"{name}_signed_mm"])
@@ -468,6 +544,8 @@ def run_experiment(
             and row["vis_omni"] >= OD_SEES_VISIBLE
             and ("stereo" in est or "od_fusion" in est)
         )
+        if keep_rows:
+            row["cal"] = row_cal
         rows.append(row)
         if progress and (k % 20 == 0 or k == n_ticks - 1):
             print(
@@ -475,14 +553,18 @@ def run_experiment(
             )
     if progress:
         print(file=sys.stderr)
-    return _summarise(rows, n_ticks, time.perf_counter() - t0, use_od_right)
+    out = _summarise(rows, n_ticks, time.perf_counter() - t0, use_od_right, noise, use_reliability)
+    if keep_rows:
+        out["rows"] = rows
+    return out
 
 
 def _stat(rows, key) -> float | None:
     return _mean([r.get(key) for r in rows])
 
 
-def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool) -> dict:
+def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool, noise: NoiseModel,
+               use_reliability: bool) -> dict:
     ranges: dict[str, dict] = {}
     for name in ("close", "medium", "long"):
         sel = [r for r in rows if r["range"] == name]
@@ -505,6 +587,7 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
         "stereo_mm": _stat(occ, "stereo_err_mm"),
         "od_fusion_mm": _stat(occ, "od_fusion_err_mm"),
         "weighted_mm": _stat(occ, "weighted_err_mm"),
+        "weighted_eq6_mm": _stat(occ, "weighted_eq6_err_mm"),
         "n_stereo": sum(1 for r in occ if "stereo_err_mm" in r),
         "n_od_fusion": sum(1 for r in occ if "od_fusion_err_mm" in r),
         "n_weighted": sum(1 for r in occ if "weighted_err_mm" in r),
@@ -513,6 +596,7 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
             "stereo_mm": _stat(occ_both, "stereo_err_mm"),
             "od_fusion_mm": _stat(occ_both, "od_fusion_err_mm"),
             "weighted_mm": _stat(occ_both, "weighted_err_mm"),
+            "weighted_eq6_mm": _stat(occ_both, "weighted_eq6_err_mm"),
         },
         "stereo_pos_mm": _stat(occ, "stereo_pos_mm"),
         "od_fusion_pos_mm": _stat(occ, "od_fusion_pos_mm"),
@@ -520,6 +604,7 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
         "avg_features_stereo": _stat(occ, "n_stereo"),
         "avg_features_od": _stat(occ, "n_od"),
         "mean_w_od": _stat(occ, "w_od"),
+        "mean_w_od_map": _stat(occ, "w_od_map"),
         "ticks": [r["tick"] for r in occ],
     }
     goals = {}
@@ -545,13 +630,19 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
             "range means over ticks where both stereo and O-D fusion give an estimate (n); occlusion means over each "
             "method's own ticks (n_*), 'both' on the common ticks",
             "O-D fusion: rays projected to the ground plane before triangulate()",
-            "MAP: MapFuser(map, average prior, blend 0), each source's own covariance scaled by CovarianceScale, "
-            "learnt online from leave-one-out residuals (never ground truth)"
+            "MAP: MapFuser(map, average prior, blend 0) over each source's own covariance"
+            + (", divided by its eq. 6 reliability weight" if use_reliability else "")
             + ("; third source O-D ray x ir_right ray" if use_od_right else ""),
+            f"noise model (calibrated on trials 1000-1007, never these ticks' truth): ray {noise.ray_sigma_px:g} px, "
+            f"stereo body offset {noise.stereo_body_depth_m * 1e3:.1f} mm along the line of sight, "
+            f"{noise.stereo_body_lateral_m * 1e3:.1f} mm across",
             "*_nees: mean NEES of the claimed (MAP: fused) covariance against the truth; 2 when honest",
             "ray centres: warm-pixel (heat signature) centre inside each detection box; ring image: the middle of "
             "the legs' azimuths (the warm pixels below the camera's horizon that hang from the torso)",
             "n_od: min-eigenvalue features (goodFeaturesToTrack, warm mask) in the ring-image detection box",
+            "weighted: the eq. 6 count weights times each sensor's share in that tick's MAP fusion, renormalised "
+            "(the paper's 'MAP estimation proportionally applied to the visual weighted target position'); "
+            "weighted_eq6: the count weights alone",
             "one run is one stance of the person: its errors are mostly fixed offsets; --trials N compares the "
             "methods over N drawn stances",
         ],
@@ -582,7 +673,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="DEG",
         help="with --trials: standard deviation of the turn at each pause (default 15)",
     )
-    parser.add_argument("--jobs", type=int, metavar="J", help="with --trials: worker processes (default: up to 2)")
+    parser.add_argument(
+        "--first-trial",
+        type=int,
+        default=0,
+        metavar="K",
+        help="with --trials: draw trials K to K+N-1 (default 0; other K give fresh stances to check a result on)",
+    )
+    parser.add_argument(
+        "--calibrate",
+        action="store_true",
+        help="fit the estimators' noise models (NoiseModel) against the truth on calibration stances 1000-1007 "
+        "and print them, with the NEES before and after",
+    )
+    parser.add_argument(
+        "--jobs", type=int, metavar="J", help="with --trials or --calibrate: worker processes (default: up to 2)"
+    )
     parser.add_argument("--plot", metavar="PNG", help="with --trials: write a picture of every trial's errors")
 
 
@@ -616,9 +722,12 @@ def format_tables(out: dict) -> str:
         f"{'O-D fusion':12s} {_f(p5['od_fusion']['error_mm']):>7s} {_f(o['od_fusion_mm']):>7s} "
         f"{o['n_od_fusion']:4d}  {p5['od_fusion']['avg_features']}/{_f(o['avg_features_od'])}",
         f"{'weighted':12s} {_f(p5['weighted']['error_mm']):>7s} {_f(o['weighted_mm']):>7s} "
-        f"{o['n_weighted']:4d}  (mean w_OD {_f(o['mean_w_od'], 2)})",
+        f"{o['n_weighted']:4d}  (eq. 6 x MAP share: mean w_OD {_f(o['mean_w_od_map'], 2)})",
+        f"{'  eq. 6 only':12s} {'':>7s} {_f(o['weighted_eq6_mm']):>7s} {o['n_weighted']:4d}  "
+        f"(feature counts alone: mean w_OD {_f(o['mean_w_od'], 2)})",
         f"occlusion ticks: {o['n']}; on the {o['both']['n']} ticks with both: stereo {_f(o['both']['stereo_mm'])}, "
-        f"O-D fusion {_f(o['both']['od_fusion_mm'])}, weighted {_f(o['both']['weighted_mm'])}",
+        f"O-D fusion {_f(o['both']['od_fusion_mm'])}, weighted {_f(o['both']['weighted_mm'])} "
+        f"(eq. 6 only {_f(o['both']['weighted_eq6_mm'])})",
         "",
         "goals: " + (", ".join(f"{k}={'met' if v else 'MISSED'}" for k, v in out["goals"].items()) or "n/a"),
     ]
@@ -636,6 +745,19 @@ def run(args: argparse.Namespace) -> int:
     if trials is None and getattr(args, "plot", None):
         print("--plot needs --trials", file=sys.stderr)
         return 2
+    if getattr(args, "calibrate", False):
+        if trials is not None:
+            print("--calibrate draws its own stances: leave out --trials", file=sys.stderr)
+            return 2
+        from app.experiment_tmf_calibrate import calibrate, format_calibration
+
+        jobs = getattr(args, "jobs", None)
+        if jobs is not None and jobs < 1:
+            print(f"--jobs must be at least 1, got {jobs}", file=sys.stderr)
+            return 2
+        cal = calibrate(jobs=jobs, progress=progress)
+        print(json.dumps(cal) if getattr(args, "json", False) else format_calibration(cal))
+        return 0
     if trials is not None:
         from app.experiment_tmf_trials import format_trials, run_trials
 
@@ -645,7 +767,8 @@ def run(args: argparse.Namespace) -> int:
             return 2
         sd, jobs = getattr(args, "stance_sd_deg", 15.0), getattr(args, "jobs", None)
         try:
-            out = run_trials(trials, sd, jobs=jobs, max_ticks=max_ticks, od_right=od_right, progress=progress)
+            out = run_trials(trials, sd, jobs=jobs, max_ticks=max_ticks, od_right=od_right, progress=progress,
+                             first=getattr(args, "first_trial", 0))
         except ValueError as exc:  # the arguments are checked before any trial starts
             print(f"--trials: {exc}", file=sys.stderr)
             return 2

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 RANGE_METHODS = ("stereo", "od_fusion", "average", "map")
-OCCLUSION_METHODS = ("stereo", "od_fusion", "weighted")
+OCCLUSION_METHODS = ("stereo", "od_fusion", "weighted", "weighted_eq6")
 DEFAULT_STANCE_SD_DEG = 15.0
 BOOTSTRAP = 2000
 
@@ -107,34 +107,45 @@ def summarise_trials(trials: list[dict], stance_sd_deg: float) -> dict:
 
 
 def run_trials(n: int, stance_sd_deg: float = DEFAULT_STANCE_SD_DEG, jobs: int | None = None,
-               max_ticks: int | None = None, od_right: bool = False, progress: bool = True) -> dict:
+               max_ticks: int | None = None, od_right: bool = False, progress: bool = True, first: int = 0) -> dict:
+    """Trials ``first`` to ``first + n - 1`` of the TMF scenario, summarised (:func:`summarise_trials`)."""
     if n < 1:
         raise ValueError(f"trials must be at least 1, got {n}")
+    if first < 0:
+        raise ValueError(f"the first trial must be >= 0, got {first}")
     if not (stance_sd_deg >= 0.0 and np.isfinite(stance_sd_deg)):
         raise ValueError(f"stance_sd_deg must be a finite angle >= 0, got {stance_sd_deg}")
     if jobs is not None and jobs < 1:
         raise ValueError(f"jobs must be at least 1, got {jobs}")
-    jobs = min(n, jobs if jobs is not None else min(2, os.cpu_count() or 1))
     t0 = time.perf_counter()
-    results: dict[int, dict] = {}
-    if jobs == 1:
-        for k in range(n):
-            results[k] = _one_trial(k, stance_sd_deg, max_ticks, od_right)
-            _report(progress, len(results), n, t0)
-    else:
-        ctx = multiprocessing.get_context("spawn")  # a fresh interpreter per worker: no forked onnxruntime state
-        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = {pool.submit(_one_trial, k, stance_sd_deg, max_ticks, od_right): k for k in range(n)}
-            for f in cf.as_completed(futures):
-                results[futures[f]] = f.result()
-                _report(progress, len(results), n, t0)
-    if progress:
-        print(file=sys.stderr)
-    trials = [results[k] for k in range(n)]
+    trials = map_trials(_one_trial, range(first, first + n), (stance_sd_deg, max_ticks, od_right), jobs, progress)
     out = summarise_trials(trials, stance_sd_deg)
+    out["trials"]["first"] = first
     out["wall_s"] = time.perf_counter() - t0
     out["ticks"] = trials[0]["ticks"]
     return out
+
+
+def map_trials(fn, ks, args: tuple, jobs: int | None = None, progress: bool = True) -> list:
+    """``[fn(k, *args) for k in ks]``, in ``jobs`` spawned processes (default: up to 2), in the order of ``ks``."""
+    ks = list(ks)
+    jobs = min(len(ks), jobs if jobs is not None else min(2, os.cpu_count() or 1))
+    t0 = time.perf_counter()
+    results: dict[int, Any] = {}
+    if jobs <= 1:
+        for k in ks:
+            results[k] = fn(k, *args)
+            _report(progress, len(results), len(ks), t0)
+    else:
+        ctx = multiprocessing.get_context("spawn")  # a fresh interpreter per worker: no forked onnxruntime state
+        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futures = {pool.submit(fn, k, *args): k for k in ks}
+            for f in cf.as_completed(futures):
+                results[futures[f]] = f.result()
+                _report(progress, len(results), len(ks), t0)
+    if progress:
+        print(file=sys.stderr)
+    return [results[k] for k in ks]
 
 
 def _report(progress: bool, done: int, n: int, t0: float) -> None:
@@ -152,7 +163,8 @@ def _ci(e: dict, m: str) -> str:
 def format_trials(out: dict) -> str:
     tr = out["trials"]
     lines = [
-        f"TMF over {tr['n']} drawn stances (turn at each pause ~ N(0, {tr['stance_sd_deg']:g} deg), seed moved on): "
+        f"TMF over {tr['n']} drawn stances (trials {tr.get('first', 0)}-{tr.get('first', 0) + tr['n'] - 1}; turn at "
+        f"each pause ~ N(0, {tr['stance_sd_deg']:g} deg), seed moved on): "
         "mean over trials of |distance error| (mm) [95 % bootstrap interval]",
         f"{'range':8s} {'trials':>6s} | {'stereo':>19s} | {'O-D fusion':>19s} | {'average':>19s} | {'MAP':>19s} | "
         "MAP below both",
@@ -166,7 +178,8 @@ def format_trials(out: dict) -> str:
         "",
         f"occlusion ({o['n_trials']} trials): " + ", ".join(
             f"{label} {_ci(o, m).strip()}" for label, m in (("stereo", "stereo"), ("O-D fusion", "od_fusion"),
-                                                             ("weighted", "weighted")))
+                                                             ("weighted", "weighted"),
+                                                             ("eq. 6 only", "weighted_eq6")))
         + f"; weighted at or below both in {o['weighted_wins']}/{o['n_trials']} trials",
         "",
         "goals (on the means over trials): "

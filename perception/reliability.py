@@ -4,6 +4,13 @@
 ``n_OD`` and ``n_S`` are the feature points of the target found by the O-D/perspective fusion and by the
 stereo pair; the stereo weight is ``1 - w_OD``. When neither sensor found any feature in the window the
 two estimates are weighted equally.
+
+The paper goes on (Section IV-B): "the MAP estimation will also be proportionally applied to the visual weighted
+target position ... this proportion is attained from the success of each sensor in localizing the target".
+:meth:`ReliabilityWeights.scaled` does that: each count weight times the sensor's share in the MAP fusion
+(which its localisation record sets), renormalised. The counts say how much of the person each sensor still
+sees; they do not say how well it ranges what it sees (stereo at 3 m: one pixel of disparity is 77 mm), which
+the MAP share does.
 """
 
 from __future__ import annotations
@@ -62,8 +69,22 @@ class ReliabilityWeights:
         self._sum_s += n_stereo
         return self.weights
 
-    def weighted(self, est_od_xy, est_s_xy) -> np.ndarray:
-        """``w_OD * est_od + w_S * est_s`` with the current weights.
+    def scaled(self, share_od: float, share_s: float) -> tuple[float, float]:
+        """The current (w_OD, w_S) times each sensor's share in the MAP fusion, renormalised to sum to 1.
+
+        ``share_od``/``share_s`` are non-negative (e.g. :attr:`perception.fusion.FusedEstimate.weights`); when
+        both products are 0 the count weights alone are returned.
+        """
+        a = _share(share_od, "share_od")
+        b = _share(share_s, "share_s")
+        w_od, w_s = self.weights
+        p_od, p_s = w_od * a, w_s * b
+        if p_od + p_s <= 0.0:
+            return w_od, w_s
+        return p_od / (p_od + p_s), p_s / (p_od + p_s)
+
+    def weighted(self, est_od_xy, est_s_xy, weights: tuple[float, float] | None = None) -> np.ndarray:
+        """``w_OD * est_od + w_S * est_s`` with the current weights, or with ``weights`` (e.g. from :meth:`scaled`).
 
         An estimate given as None (that sensor produced nothing this tick) leaves the other one as the result.
         """
@@ -77,8 +98,23 @@ class ReliabilityWeights:
         s = _estimate(est_s_xy, "est_s_xy")
         if od.shape != s.shape:
             raise ValueError(f"estimates differ in shape: {od.shape} vs {s.shape}")
-        w_od, w_s = self.weights
+        w_od, w_s = self.weights if weights is None else _pair(weights)
         return w_od * od + w_s * s
+
+
+def _share(x, name: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, numbers.Real) or not np.isfinite(x) or x < 0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {x!r}")
+    return float(x)
+
+
+def _pair(weights) -> tuple[float, float]:
+    if isinstance(weights, (str, bytes)) or not hasattr(weights, "__len__") or len(weights) != 2:
+        raise ValueError(f"weights must be a pair (w_od, w_s), got {weights!r}")
+    w_od, w_s = _share(weights[0], "w_od"), _share(weights[1], "w_s")
+    if abs(w_od + w_s - 1.0) > 1e-9:
+        raise ValueError(f"weights must sum to 1, got {weights!r}")
+    return w_od, w_s
 
 
 def _estimate(x, name: str) -> np.ndarray:

@@ -36,7 +36,7 @@ def test_structure(result):
         for key in ("stereo_mm", "od_fusion_mm", "average_mm", "map_mm", "n"):
             assert key in entry
             assert _finite_or_none(entry[key]) or key == "n"
-    for key in ("stereo_mm", "od_fusion_mm", "weighted_mm", "n"):
+    for key in ("stereo_mm", "od_fusion_mm", "weighted_mm", "weighted_eq6_mm", "n"):
         assert key in result["occlusion"]
     paper = result["paper"]
     assert paper["table_iv"]["long"]["stereo_mm"] == 75.89
@@ -67,14 +67,16 @@ def test_long_and_medium_range_map(result):
     # the ring ray through the middle of the legs' azimuths (the silhouette's median azimuth, off by the perspective
     # of the deep torso, gave 15.7 and 4.1 mm): 5.9 and 1.5 mm
     assert long["od_fusion_mm"] < 9.0 and medium["od_fusion_mm"] < 3.0
-    # medium: the O-D fusion is far better than its claimed covariance (RAY_SIGMA_PX), so MAP leans on stereo
+    # medium: the O-D fusion (1.5 mm) is far better than its claimed covariance (calibrated over stances, where it
+    # averages 6 mm there), so MAP (1.9 mm) does not beat it in this one stance; it beats stereo
     assert medium["map_mm"] < medium["stereo_mm"]
 
 
 def test_claimed_covariances_are_honest(result):
     """NEES (truth for scoring only): neither the O-D fusion's first-order covariance at long range nor the fused MAP
-    covariance is overconfident. The O-D one is conservative (NEES 0.13): RAY_SIGMA_PX (2 px) is over twice the
-    ring centre's bearing error (0.2-0.3 degrees, 0.6-0.9 px at the person's ring radius)."""
+    covariance is overconfident. In this one stance the O-D one is conservative (NEES 0.15): the calibrated ray
+    noise (1.81 px, mean NEES 2 over the calibration stances) is over twice this stance's ring-centre bearing
+    error (0.2-0.3 degrees, 0.6-0.9 px at the person's ring radius)."""
     long = result["ranges"]["long"]
     assert 0.05 < long["od_fusion_nees"] < 3.0
     for name in ("long", "medium"):
@@ -85,7 +87,7 @@ def test_claimed_covariances_are_honest(result):
 def test_full_run_close_range_and_occlusion(full):
     """Close range: stereo alone (2.9 mm) and O-D fusion (8.4 mm: the legs' silhouette is still 0.3 degrees off the
     person's bearing) err on the same side in depth, so no convex blend of the two beats stereo on the distance
-    error; MAP must weight stereo heavily and beat both in 2-D."""
+    error; MAP (4.7 mm) sits between them and beats both in 2-D."""
     close = full["ranges"]["close"]
     assert close["n"] >= 40
     assert close["od_fusion_mm"] < 12.0  # 19.7 mm with the silhouette's median azimuth
@@ -101,12 +103,17 @@ def test_full_run_close_range_and_occlusion(full):
     # Table V: the pole hides half of the person from ir_right; stereo features drop, the O-D weight rises
     occ = full["occlusion"]
     assert occ["n"] >= 100 and occ["both"]["n"] >= 100
-    # the O-D fusion (8.2 mm; 19.9 mm with the silhouette's median azimuth) is now well below stereo (33 mm) and
-    # the eq. 6 blend (11.4 mm) sits between them: it was below both only while their errors had opposite signs
+    # the O-D fusion (8.2 mm; 19.9 mm with the silhouette's median azimuth) is well below stereo (33 mm), and the
+    # eq. 6 blend of the counts alone (11.4 mm) sits between them. Scaled by each sensor's MAP share (the paper's
+    # "MAP estimation proportionally applied"), the weighted position (7.4 mm) is below both: stereo still pulls,
+    # but by 3 % instead of 28 %, and its error (short) and the O-D fusion's (long) partly cancel
     assert occ["od_fusion_mm"] < 12.0
-    assert occ["weighted_mm"] < occ["stereo_mm"]
-    assert occ["both"]["weighted_mm"] < occ["both"]["stereo_mm"]
+    assert occ["weighted_eq6_mm"] < occ["stereo_mm"]
+    assert occ["weighted_mm"] <= occ["od_fusion_mm"] and occ["weighted_mm"] < occ["weighted_eq6_mm"]
+    assert occ["both"]["weighted_mm"] <= min(occ["both"]["stereo_mm"], occ["both"]["od_fusion_mm"])
+    assert full["goals"]["weighted_at_or_below_better_single"]
     assert occ["avg_features_stereo"] < occ["avg_features_od"] and occ["mean_w_od"] > 0.6
+    assert occ["mean_w_od_map"] > occ["mean_w_od"]
 
 
 def test_cli_json(capsys):
@@ -180,9 +187,9 @@ def test_ring_centre_bearing_on_rendered_person():
 def test_od_right_merged_by_covariance_intersection():
     """With the O-D x ir_right triangulation as a third source (correlated with the O-D fusion through the shared
     O-D ray, so the two are merged by covariance intersection before MAP), MAP uses it at every range and beats
-    both sensors at long range (measured: 1.7 mm against 5.6 / 5.9). At close range it no longer beats stereo
-    (3.1 against 2.9 mm): the 2.4 mm measured before came from stereo's overconfident lateral covariance, which
-    slid the fused point along the O-D ellipse; all three sources are short there."""
+    both sensors at long range (measured: 0.6 mm against 5.6 / 5.9; close 0.5 against 2.9 / 8.4, medium 1.8
+    against 6.4 / 1.5). It stays off by default: over 24 drawn stances it makes close range worse (9.0 mm
+    against 6.5 without it)."""
     from app.experiment_tmf import run_experiment
 
     out = run_experiment(progress=False, od_right=True)

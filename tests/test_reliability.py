@@ -108,3 +108,38 @@ def test_bad_input_is_refused():
     for bad in (0, -3, 2.5):
         with pytest.raises(ValueError, match="window"):
             ReliabilityWeights(bad)
+
+
+def test_scaled_weights_multiply_the_counts_by_the_map_shares():
+    rw = ReliabilityWeights(window=5)
+    rw.update(3, 1)  # w_OD = 0.75, w_S = 0.25
+    w_od, w_s = rw.scaled(0.8, 0.2)  # the MAP fusion gave stereo a fifth: 0.75 * 0.8 against 0.25 * 0.2
+    assert w_od == pytest.approx(0.6 / 0.65) and w_s == pytest.approx(0.05 / 0.65)
+    assert rw.scaled(0.5, 0.5) == pytest.approx(rw.weights)  # equal shares leave eq. 6 as it is
+    assert rw.scaled(0.0, 0.0) == rw.weights  # no MAP share at all: the counts alone
+    assert rw.scaled(1.0, 0.0) == (1.0, 0.0)
+    out = rw.weighted([4.0, 0.0], [0.0, 8.0], weights=rw.scaled(0.8, 0.2))
+    assert np.allclose(out, [4.0 * 0.6 / 0.65, 8.0 * 0.05 / 0.65])
+    assert np.allclose(rw.weighted([4.0, 0.0], None, weights=(0.1, 0.9)), [4.0, 0.0])  # one estimate: itself
+    for bad in (-0.1, np.nan, np.inf, True, "0.5"):
+        with pytest.raises(ValueError, match="share_od"):
+            rw.scaled(bad, 0.5)
+    for bad in ((0.5, 0.6), (1.2, -0.2), (0.5,), "ab"):
+        with pytest.raises(ValueError, match="weights|w_s"):
+            rw.weighted([1.0, 2.0], [3.0, 4.0], weights=bad)
+
+
+@settings(max_examples=100, deadline=None)
+@given(n_od=st.integers(0, 50), n_s=st.integers(0, 50), a=st.floats(0.0, 1.0), b=st.floats(0.0, 1.0))
+def test_scaled_weights_are_a_pair_on_the_simplex_ordered_like_the_shares(n_od, n_s, a, b):
+    rw = ReliabilityWeights(window=3)
+    rw.update(n_od, n_s)
+    w_od, w_s = rw.scaled(a, b)
+    assert 0.0 <= w_od <= 1.0 and w_od + w_s == pytest.approx(1.0)
+    base_od, _ = rw.weights
+    if a * base_od + b * (1.0 - base_od) > 0.0:
+        # a larger MAP share for the O-D fusion than for stereo moves weight towards it, and vice versa
+        if a > b:
+            assert w_od >= base_od - 1e-12
+        elif a < b:
+            assert w_od <= base_od + 1e-12

@@ -53,13 +53,14 @@ def test_trial_scenarios_are_deterministic_and_distinct():
     assert dataclasses.replace(still, seed=base.seed, target=base.target) == base
 
 
-def _fake(k: int, s: float, o: float, a: float, m: float, occ=(30.0, 8.0, 6.0)) -> dict:
+def _fake(k: int, s: float, o: float, a: float, m: float, occ=(30.0, 8.0, 6.0, 12.0)) -> dict:
     rng = {"n": 10, "stereo_mm": s, "od_fusion_mm": o, "average_mm": a, "map_mm": m}
     empty = {"n": 0, "stereo_mm": None, "od_fusion_mm": None, "average_mm": None, "map_mm": None}
     return {
         "trial": k, "seed": 32 + k, "pause_turn_deg": [0.0],
         "ranges": {"close": dict(rng), "medium": dict(rng), "long": empty},
-        "occlusion": {"n": 5, "stereo_mm": occ[0], "od_fusion_mm": occ[1], "weighted_mm": occ[2]},
+        "occlusion": {"n": 5, "stereo_mm": occ[0], "od_fusion_mm": occ[1], "weighted_mm": occ[2],
+                      "weighted_eq6_mm": occ[3]},
     }
 
 
@@ -76,7 +77,7 @@ def test_summary_means_intervals_wins_and_goals():
     assert out["goals"] == {"map_below_both_close": True, "map_below_both_medium": True,
                             "weighted_at_or_below_better_single": True}
     assert out["occlusion"]["weighted_wins"] == 2
-    worse = trials.summarise_trials([_fake(0, 4.0, 2.0, 3.0, 2.5, occ=(30.0, 8.0, 9.0))], 15.0)
+    worse = trials.summarise_trials([_fake(0, 4.0, 2.0, 3.0, 2.5, occ=(30.0, 8.0, 9.0, 12.0))], 15.0)
     assert worse["goals"]["map_below_both_close"] is False
     assert worse["goals"]["weighted_at_or_below_better_single"] is False
 
@@ -96,14 +97,24 @@ def test_bad_arguments_are_refused():
         trials.run_trials(1, stance_sd_deg=float("nan"))
     with pytest.raises(ValueError, match="jobs must be at least 1"):
         trials.run_trials(1, jobs=0)
+    with pytest.raises(ValueError, match="first trial"):
+        trials.run_trials(1, first=-1)
+
+
+def test_first_trial_draws_fresh_stances():
+    out = trials.run_trials(1, max_ticks=3, jobs=1, progress=False, first=5)
+    (only,) = out["trials"]["per_trial"]
+    assert only["trial"] == 5 and only["seed"] == 37 and out["trials"]["first"] == 5
+    assert "trials 5-5" in trials.format_trials(out)
 
 
 @pytest.mark.slow
 def test_map_beats_both_sensors_at_medium_and_long_range_over_stances():
     """Over eight drawn stances (the static ranges only), MAP's mean distance error is below both single sensors'
-    at medium and long range (measured: 4.0 against 11.5 / 5.3 mm and 2.9 against 20.5 / 8.0 mm). Close range
-    is not claimed: when the person is turned, the stereo features sit on the far edge of the torso's underside
-    and stereo is off by up to 100 mm with a claimed covariance that does not cover it."""
+    at medium and long range (measured: 4.3 against stereo 11.5 / O-D 5.3 mm, and 4.2 against 20.5 / 8.0). Close
+    range is not claimed: 5.1 against 21.9 / 6.1 mm on these eight, but 6.5 against the O-D fusion's 6.0 over 24
+    stances (a turned person leaves stereo a few features 30-100 mm off the body's centre, and a Gaussian fusion
+    inherits part of that)."""
     out = trials.run_trials(8, max_ticks=170, progress=False)
     assert out["goals"]["map_below_both_medium"] and out["goals"]["map_below_both_long"]
     for name in ("medium", "long"):

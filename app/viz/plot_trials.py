@@ -13,9 +13,10 @@ from app.viz.plot_run import AA, COLOURS, _text, title_panel
 
 METHOD_COLOURS = {  # BGR
     "stereo": (200, 90, 30), "od_fusion": (40, 150, 40), "average": (150, 150, 150), "map": (0, 120, 240),
-    "weighted": (190, 40, 190),
+    "weighted": (190, 40, 190), "weighted_eq6": (150, 110, 150),
 }
-LABELS = {"stereo": "stereo", "od_fusion": "O-D fusion", "average": "average", "map": "MAP", "weighted": "weighted"}
+LABELS = {"stereo": "stereo", "od_fusion": "O-D fusion", "average": "average", "map": "MAP", "weighted": "weighted",
+          "weighted_eq6": "eq. 6 only"}
 TICKS_MM = (0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500)
 PANEL_W, PANEL_H, TOP, BOTTOM, LEFT = 300, 360, 40, 56, 52
 
@@ -69,7 +70,8 @@ def draw_trials(out: dict[str, Any]) -> np.ndarray:
     for name in ("close", "medium", "long"):
         panels.append(_panel(f"{name} range", ("stereo", "od_fusion", "average", "map"),
                              [t["ranges"][name] for t in per_trial], out["ranges"][name], lo_mm, hi_mm))
-    panels.append(_panel("occlusion", ("stereo", "od_fusion", "weighted"), [t["occlusion"] for t in per_trial],
+    panels.append(_panel("occlusion", ("stereo", "od_fusion", "weighted", "weighted_eq6"),
+                         [t["occlusion"] for t in per_trial],
                          out["occlusion"], lo_mm, hi_mm))
     body = np.hstack(panels)
     tr = out["trials"]

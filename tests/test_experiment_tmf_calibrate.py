@@ -1,0 +1,95 @@
+"""Calibration of the TMF noise models (app.experiment_tmf_calibrate): the fits recover known noise, refuse bad
+input, and (slow) the committed NoiseModel defaults are what the calibration gives."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from app import experiment_tmf as tmf
+from app.experiment_tmf_calibrate import calibrate, fit_body_offset, fit_ray_sigma, format_calibration
+
+
+def test_body_offset_recovers_a_known_offset():
+    rng = np.random.default_rng(3)
+    own = rng.uniform(0.5e-3, 3e-3, 20000) ** 2  # the features' own variances, 0.5-3 mm
+    errors = rng.normal(0.0, np.sqrt(own + 0.02**2))  # plus a 20 mm body-point offset
+    b = fit_body_offset(errors, own)
+    assert b == pytest.approx(0.02, rel=0.03)
+    assert np.mean(errors**2 / (own + b * b)) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_body_offset_is_zero_when_the_own_variance_is_honest_or_pessimistic():
+    rng = np.random.default_rng(4)
+    own = np.full(5000, 0.01**2)
+    assert fit_body_offset(rng.normal(0.0, 0.005, 5000), own) == 0.0
+
+
+@settings(max_examples=60, deadline=None)
+@given(errors=st.lists(st.floats(-0.5, 0.5), min_size=1, max_size=30),
+       sd=st.lists(st.floats(1e-4, 0.1), min_size=30, max_size=30))
+def test_body_offset_makes_the_mean_nees_one_or_leaves_it_below(errors, sd):
+    v = np.square(sd[: len(errors)])
+    e = np.asarray(errors)
+    b = fit_body_offset(e, v)
+    assert b >= 0.0
+    m = float(np.mean(e**2 / (v + b * b)))
+    assert m == pytest.approx(1.0, abs=1e-4) if b > 0 else m <= 1.0 + 1e-12
+
+
+def test_ray_sigma_in_closed_form():
+    # NEES at 1 px scales as 1 / sigma^2: a mean of 8 at 1 px is 2 at 2 px
+    assert fit_ray_sigma([6.0, 10.0]) == pytest.approx(2.0)
+    assert fit_ray_sigma([0.5, 0.5]) == pytest.approx(0.5)
+
+
+def test_bad_input_is_refused():
+    with pytest.raises(ValueError, match="as many errors"):
+        fit_body_offset([1.0, 2.0], [1.0])
+    with pytest.raises(ValueError, match="as many errors"):
+        fit_body_offset([], [])
+    with pytest.raises(ValueError, match="variances finite and > 0"):
+        fit_body_offset([1.0], [0.0])
+    with pytest.raises(ValueError, match="finite"):
+        fit_body_offset([math.nan], [1.0])
+    with pytest.raises(ValueError, match="NEES"):
+        fit_ray_sigma([])
+    with pytest.raises(ValueError, match="NEES"):
+        fit_ray_sigma([-1.0])
+
+
+def test_noise_model_refuses_bad_values():
+    for kw in ({"ray_sigma_px": 0.0}, {"ray_sigma_px": math.inf}, {"stereo_body_depth_m": -0.01},
+               {"stereo_body_lateral_m": True}, {"stereo_body_depth_m": "0.01"}):
+        with pytest.raises(ValueError, match="NoiseModel"):
+            tmf.NoiseModel(**kw)
+
+
+def test_cli_refuses_calibrate_with_trials(capsys):
+    p = argparse.ArgumentParser()
+    tmf.add_arguments(p)
+    assert tmf.run(p.parse_args(["--calibrate", "--trials", "2"])) == 2
+    assert tmf.run(p.parse_args(["--calibrate", "--jobs", "0"])) == 2
+    err = capsys.readouterr().err
+    assert "leave out --trials" in err and "--jobs" in err
+
+
+@pytest.mark.slow
+def test_committed_noise_model_is_the_calibration():
+    """The defaults in app/experiment_tmf.py are what `experiment tmf --calibrate` fits (deterministic), and the
+    fitted covariances are honest on the calibration stances: mean NEES 2 for both estimators."""
+    out = calibrate(progress=False)
+    fit, committed = out["fit"], tmf.NoiseModel()
+    assert fit["ray_sigma_px"] == pytest.approx(committed.ray_sigma_px, abs=0.005)
+    assert fit["stereo_body_depth_m"] == pytest.approx(committed.stereo_body_depth_m, abs=5e-5)
+    assert fit["stereo_body_lateral_m"] == pytest.approx(committed.stereo_body_lateral_m, abs=5e-5)
+    assert out["mean_nees_fit"]["stereo"] == pytest.approx(2.0, abs=1e-3)
+    assert out["mean_nees_fit"]["od_fusion"] == pytest.approx(2.0, abs=1e-6)
+    assert out["mean_nees_current"]["stereo"] == pytest.approx(2.0, rel=0.02)
+    assert out["n_ticks"] > 800 and all(r["n"] > 100 for r in out["ranges"].values())
+    assert "ray_sigma_px" in format_calibration(out)
