@@ -102,14 +102,14 @@ OCCLUSION_VISIBLE = 0.9
 OD_SEES_VISIBLE = 0.3
 MIN_SCORE = 0.5  # detections below this are ignored (the ring image shows the other robot at ~0.3)
 STEREO_DISPARITY_SIGMA_PX = 0.5
-STEREO_LATERAL_FLOOR_PX = 2.0  # least column noise of the stereo position (it also gets the median's standard error)
+STEREO_LATERAL_FLOOR_PX = 2.0  # least column noise of the stereo position (the features' column spread adds to it)
 RELIABILITY_WINDOW = 15
 CENTRE_METHOD = "warm"  # "warm": heat-signature centre in the detection box; "box": the box centre
 # MAP may also fuse the O-D ray x ir_right ray when ir_right detects the person (--od-right). Off by default: it
 # shares the O-D ray with the O-D fusion, so its error is correlated with it, while MapFuser assumes independent
 # sensors. With it the two O-D triangulations are first merged by covariance intersection (consistent for any
-# correlation), then MAP-fused with stereo. Full run: MAP close 3.1, medium 2.7, long 1.7 mm (the default, without
-# --od-right: 3.8 / 2.9 / 1.6 mm).
+# correlation), then MAP-fused with stereo. Full run with it: MAP close 0.5, medium 1.8, long 0.6 mm (without:
+# 4.7 / 1.9 / 0.8), but over 24 drawn stances it makes close range worse (9.0 mm against 6.5).
 USE_OD_RIGHT = False
 OD_PAIR_CI = True
 # MapFuser blend 0 and no CovarianceScale: with two sources, neither learner can tell which one is wrong. The
@@ -119,7 +119,6 @@ OD_PAIR_CI = True
 # scaled the O-D fusion's depth variance by 12 and stereo's by 0.4, MAP 58 mm where the O-D fusion was 3 mm). Each
 # source's own covariance, from a calibrated noise model (NoiseModel), and its eq. 6 reliability decide.
 MAP_BLEND = 0.0
-
 
 
 @dataclass(frozen=True)
@@ -458,7 +457,7 @@ def run_experiment(
                 parts = _stereo_parts(res, i_left, baseline)
                 covs["stereo"] = _stereo_cov(parts, i_left, pose_s, noise)
                 if keep_rows:  # calibration: the error on the camera's axes and the features' own variances
-                    err = _view_rotation(pose_s, i_left).T @ (est["stereo"] - np.array([tgt.x, tgt.y]))
+                    err = _view_rotation(pose_s, i_left).T @ (est["stereo"] - true_xy)
                     row_cal["stereo"] = [float(err[0]), float(err[1]), parts[0] ** 2, parts[1] ** 2]
         n_od = 0
         if d_omni is not None:
@@ -478,7 +477,7 @@ def run_experiment(
                 if c is not None:
                     est[name], covs[name] = p, c
                     if keep_rows and name == "od_fusion":  # calibration: NEES for 1 px of ray noise
-                        row_cal["od_fusion"] = nees(p - np.array([tgt.x, tgt.y]), c) * noise.ray_sigma_px**2
+                        row_cal["od_fusion"] = nees(p - true_xy, c) * noise.ray_sigma_px**2
         w_od, w_s = rel.update(n_od, n_stereo)
 
         row: dict[str, Any] = {

@@ -14,6 +14,10 @@ evaluation (trials 0 to N-1) never uses, and only the static ranges (the person 
   sight), the ``b`` with ``mean(e^2 / (v + b^2)) = 1``, where ``e`` is the stereo error on that axis and ``v`` the
   features' own variance (:func:`app.experiment_tmf._stereo_parts`); 0 when the features' own variance is honest
   already.
+
+One model serves every range. Fitted per range the offset is a close-range effect (16 / 45 mm there, where the
+camera sees the body from the hips down; 0 at medium and long range, where the features' own spread covers it);
+the report shows those per-range fits too.
 """
 
 from __future__ import annotations
@@ -125,8 +129,10 @@ def format_calibration(out: dict[str, Any]) -> str:
     ]
     for name, r in out["ranges"].items():
         if r["n"]:
+            bd, bl = r["stereo_body_depth_m"] * 1e3, r["stereo_body_lateral_m"] * 1e3
             lines.append(f"  {name:6s} {r['n']:4d} ticks: stereo rms error {r['stereo_rms_depth_mm']:.1f} mm along the "
-                         f"line of sight, {r['stereo_rms_lateral_mm']:.1f} mm across")
+                         f"line of sight, {r['stereo_rms_lateral_mm']:.1f} mm across; fitted on this range alone: "
+                         f"body offset {bd:.1f} / {bl:.1f} mm, ray {r['ray_sigma_px']:.2f} px")
     lines.append("the defaults live in app/experiment_tmf.py (NoiseModel)")
     return "\n".join(lines)
 
