@@ -750,11 +750,11 @@ def run(args: argparse.Namespace) -> int:
             return 2
         from app.experiment_tmf_calibrate import calibrate, format_calibration
 
-        jobs = getattr(args, "jobs", None)
-        if jobs is not None and jobs < 1:
-            print(f"--jobs must be at least 1, got {jobs}", file=sys.stderr)
+        try:
+            cal = calibrate(jobs=getattr(args, "jobs", None), progress=progress)
+        except ValueError as exc:  # map_trials checks --jobs before any stance starts
+            print(f"--calibrate: {exc}", file=sys.stderr)
             return 2
-        cal = calibrate(jobs=jobs, progress=progress)
         print(json.dumps(cal) if getattr(args, "json", False) else format_calibration(cal))
         return 0
     if trials is not None:

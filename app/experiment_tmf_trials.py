@@ -115,8 +115,6 @@ def run_trials(n: int, stance_sd_deg: float = DEFAULT_STANCE_SD_DEG, jobs: int |
         raise ValueError(f"the first trial must be >= 0, got {first}")
     if not (stance_sd_deg >= 0.0 and np.isfinite(stance_sd_deg)):
         raise ValueError(f"stance_sd_deg must be a finite angle >= 0, got {stance_sd_deg}")
-    if jobs is not None and jobs < 1:
-        raise ValueError(f"jobs must be at least 1, got {jobs}")
     t0 = time.perf_counter()
     trials = map_trials(_one_trial, range(first, first + n), (stance_sd_deg, max_ticks, od_right), jobs, progress)
     out = summarise_trials(trials, stance_sd_deg)
@@ -128,6 +126,8 @@ def run_trials(n: int, stance_sd_deg: float = DEFAULT_STANCE_SD_DEG, jobs: int |
 
 def map_trials(fn, ks, args: tuple, jobs: int | None = None, progress: bool = True) -> list:
     """``[fn(k, *args) for k in ks]``, in ``jobs`` spawned processes (default: up to 2), in the order of ``ks``."""
+    if jobs is not None and jobs < 1:
+        raise ValueError(f"jobs must be at least 1 (--jobs J), got {jobs}")
     ks = list(ks)
     jobs = min(len(ks), jobs if jobs is not None else min(2, os.cpu_count() or 1))
     t0 = time.perf_counter()
