@@ -88,6 +88,10 @@ class WatchdogConfig:
 class RangingConfig:
     source: str = "depth_image"  # how the target's range is measured: see perception.ranging.registry
     right_camera: str = "ir_right"  # thermal_stereo: the pair's right camera
+    # thermal_stereo: the person's point, "features" (the TMF paper's median of the matched features) or "legs" (the
+    # midpoint of the legs' axes from their silhouettes, the features where two legs are not seen; see
+    # perception.stereo_legs)
+    stereo_centre: str = "features"
     pixel_sigma_px: float = 2.0  # box-centre noise, for the covariance (and the bearing's, for rays)
 
 
@@ -250,6 +254,8 @@ def _check(cfg: MissionConfig, where: str, problems: list[str]) -> None:
         if cfg.ranging.source not in RANGING_SOURCES:
             found.append(f"ranging.source: unknown source {cfg.ranging.source!r} "
                          f"(known: {', '.join(sorted(RANGING_SOURCES))})")
+        if cfg.ranging.stereo_centre not in ("features", "legs"):
+            found.append(f"ranging.stereo_centre: must be 'features' or 'legs', not {cfg.ranging.stereo_centre!r}")
         if cfg.fleet.transport not in TRANSPORTS:
             found.append(f"fleet.transport: unknown transport {cfg.fleet.transport!r} "
                          f"(known: {', '.join(sorted(TRANSPORTS))})")

@@ -10,7 +10,12 @@ the person from ``ir_right`` only (``ir_left`` and the ring camera still see the
 Per tick, with the committed thermal YOLO model (``yolo_onnx``, ``models/thermal_detector.onnx``)
 on ``ir_left``, ``ir_right`` and the ring image:
 
-1. **stereo IR**: :func:`perception.stereo_thermal.locate_person` on the ``ir_left`` detection box;
+1. **stereo IR**: :func:`perception.stereo_thermal.locate_person` on the ``ir_left`` detection box, with
+   ``centre="legs"`` (``STEREO_CENTRE``): the midpoint of the two legs' axes, triangulated from their silhouettes
+   (:mod:`perception.stereo_legs`), where the box shows both legs (every static-range tick here), else the
+   paper's median of the matched features; the features' own figure is reported too (``stereo_features``, "paper
+   stereo"). The features sit on whichever body part shows corners: a turned person at 0.76 m leaves them all on
+   the far leg's edge, 32 mm behind the body's centre, where the legs' midpoint is 0.7 mm off;
 2. **O-D + perspective fusion**: the O-D ray through the person's centre in the ring-image box and the
    ``ir_left`` ray through the person's centre in its box (see :func:`person_centre`: in ``ir_left`` the centre
    of the warm, Otsu pixels; in the ring image the middle of the legs' azimuths, :func:`_ring_centre`. The
@@ -23,27 +28,26 @@ on ``ir_left``, ``ir_right`` and the ring image:
    the ring box centre is some height on the body), so both rays are first projected onto the ground
    plane (direction z set to 0, origin at z = 0): their 2-D intersection is the estimate;
 3. **average** of the two positions;
-4. **MAP**: :class:`perception.fusion.MapFuser` (``mode="map"``, average prior, ``blend=0``) over the two
-   (with ``--od-right``, when ``ir_right`` also detects the person, a third source: the O-D ray with the
-   ``ir_right`` ray; off by default, its error is correlated with the O-D fusion's). Each source's own
-   covariance is a first-order propagation of its measurement noise (``_stereo_cov``: disparity noise and
-   the inlier depths' spread in depth, the feature columns' spread laterally, both whole, plus the body-point
-   offset; ``_ray_cov``: the person-centre pixel noise on both image axes of both pixels), with the noise
-   model's parameters (:class:`NoiseModel`) calibrated against the truth on stances the evaluation never uses
-   (``--calibrate``, :mod:`app.experiment_tmf_calibrate`; mean NEES 2 there). MAP then weighs each source's
-   likelihood by its eq. 6 reliability weight (``MAP_RELIABILITY``: the covariance divided by the weight), so a
-   sensor that sees few features of the person now counts for less: the paper's MAP "according to the
-   reliability of the sensors". Nothing learnt online scales the covariances (``blend=0``, no
-   ``CovarianceScale``): with two sources no learner can tell which one is wrong (see ``MAP_BLEND``). Two
-   things made the close-range MAP lose before: the equal split, and ``_ray_cov`` perturbing only u, which
-   for the ring camera (person left or right of the image centre) is the radial direction, so the O-D fusion
-   claimed 6 mm where its error is 20 mm.
+4. **MAP**: :class:`perception.fusion.MapFuser` (``mode="map"``, average prior, ``blend=0``) over the two (with
+   ``--od-right``, when ``ir_right`` also detects the person, a third source: the O-D ray with the ``ir_right`` ray;
+   off by default, its error is correlated with the O-D fusion's). Each source's own covariance is a first-order
+   propagation of its measurement noise (``_stereo_cov``: for the legs, their edges' disparity and column noise; for
+   the features, disparity noise and the inlier depths' spread in depth, the feature columns' spread laterally, both
+   whole, plus the body-point offset; ``_ray_cov``: the person-centre pixel noise on both image axes of both
+   pixels), with the noise model's parameters (:class:`NoiseModel`) calibrated against the truth on stances the
+   evaluation never uses (``--calibrate``, :mod:`app.experiment_tmf_calibrate`; mean NEES 2 there). MAP then weighs
+   each source's likelihood by its eq. 6 reliability weight (``MAP_RELIABILITY``: the covariance divided by the
+   weight), so a sensor that sees few features of the person now counts for less: the paper's MAP "according to the
+   reliability of the sensors". Nothing learnt online scales the covariances (``blend=0``, no ``CovarianceScale``):
+   with two sources no learner can tell which one is wrong (see ``MAP_BLEND``). Two things made the close-range MAP
+   lose before: the equal split, and ``_ray_cov`` perturbing only u, which for the ring camera (person left or right
+   of the image centre) is the radial direction, so the O-D fusion claimed 6 mm where its error is 20 mm.
 
-   Close range cannot be won on the distance error by any convex blend: stereo and the O-D fusion both
-   come out short in depth (-2.9 and -8.4 mm; the O-D bias is perspective: the legs' silhouette, the
-   least deep part of the body, is still 0.3 degrees off the person's bearing from the ring camera; the
-   whole silhouette's middle was 0.6 degrees off, -19.7 mm), so the best blend is stereo alone. In 2-D
-   position (``map_pos_mm``) MAP beats both there.
+   At close and medium range the legs' stereo (0.1 and 1.2 mm) is far better than the O-D fusion (8.4 and
+   1.5 mm, the same side in depth; the O-D bias is perspective: the legs' silhouette in the ring image, the least
+   deep part of the body, is still 0.3 degrees off the person's bearing from the ring camera; the whole
+   silhouette's middle was 0.6 degrees off, -19.7 mm), and MAP follows it (0.2 and 1.2 mm): no convex blend of two
+   errors of one sign beats the better one. At long range the two err on opposite sides and MAP beats both.
 
    One run is one stance: every estimator measures a body point, not the body's centre, so its error is
    mostly a fixed offset that the stance sets, and the signs of two offsets decide whether MAP wins.
@@ -85,7 +89,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from perception.cameras import camera_from_info
+from perception.cameras import camera_from_info, mount_rotation
 from perception.detectors.registry import create_detector
 from perception.fleet_fusion import flat_ray
 from perception.fusion import MapFuser, SensorAccuracy, SensorEstimate, covariance_intersection, nees
@@ -108,8 +112,8 @@ CENTRE_METHOD = "warm"  # "warm": heat-signature centre in the detection box; "b
 # MAP may also fuse the O-D ray x ir_right ray when ir_right detects the person (--od-right). Off by default: it
 # shares the O-D ray with the O-D fusion, so its error is correlated with it, while MapFuser assumes independent
 # sensors. With it the two O-D triangulations are first merged by covariance intersection (consistent for any
-# correlation), then MAP-fused with stereo. Full run with it: MAP close 0.5, medium 1.8, long 0.6 mm (without:
-# 4.7 / 1.9 / 0.8), but over 24 drawn stances it makes close range worse (9.0 mm against 6.5).
+# correlation), then MAP-fused with stereo. Full run with it: MAP close 0.14, medium 0.95, long 1.8 mm (without:
+# 0.16 / 1.22 / 1.7); over 24 drawn stances medium 1.78 mm against 1.85 without, but close 1.12 against 0.83.
 USE_OD_RIGHT = False
 OD_PAIR_CI = True
 # MapFuser blend 0 and no CovarianceScale: with two sources, neither learner can tell which one is wrong. The
@@ -121,6 +125,12 @@ OD_PAIR_CI = True
 MAP_BLEND = 0.0
 
 
+# Stereo places the person at the midpoint of the legs' axes, triangulated from their silhouettes
+# (perception.stereo_legs), and falls back to the paper's median of the matched features where the box does not show
+# two legs. "features" gives the paper's stereo alone; its figure is reported beside either way (stereo_features).
+STEREO_CENTRE = "legs"
+
+
 @dataclass(frozen=True)
 class NoiseModel:
     """The estimators' noise models. Calibrated once against the simulator's truth, on stances that the evaluation
@@ -130,14 +140,19 @@ class NoiseModel:
     ``ray_sigma_px``: the person-centre noise of the ray estimates, on each image axis of both cameras.
     ``stereo_body_depth_m`` / ``stereo_body_lateral_m``: the spread of the offset between the stereo features'
     median and the body's centre, along and across the line of sight (see :func:`_stereo_cov`).
+    ``legs_disparity_px`` / ``legs_column_px``: the legs' midpoint's disparity and column noise (the silhouette edges'
+    sub-pixel error: thresholding, rendering), which eq. 3 turns into ``z^2 / (f B)`` and ``z / f`` metres.
     """
 
     ray_sigma_px: float = 1.812
     stereo_body_depth_m: float = 0.0083
     stereo_body_lateral_m: float = 0.0195
+    legs_disparity_px: float = 0.244
+    legs_column_px: float = 0.201
 
     def __post_init__(self) -> None:
-        for name in ("ray_sigma_px", "stereo_body_depth_m", "stereo_body_lateral_m"):
+        for name in ("ray_sigma_px", "stereo_body_depth_m", "stereo_body_lateral_m", "legs_disparity_px",
+                     "legs_column_px"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ValueError(f"NoiseModel.{name} must be a finite number >= 0, got {v!r}")
@@ -315,9 +330,16 @@ def _ray_cov(u1, v1, info1, pose1, u2, v2, info2, pose2, xy, sigma_px: float) ->
     return j @ j.T * sigma_px**2 + np.eye(2) * 1e-6
 
 
-def _stereo_parts(res, info, baseline_m: float) -> tuple[float, float]:
-    """(depth sd, lateral sd) in metres of the features' own noise: disparity noise and the inliers' spreads."""
-    z = float(res.depth_m)
+def _stereo_parts(res, info, baseline_m: float, method: str | None = None) -> tuple[float, float]:
+    """(depth sd, lateral sd) in metres of the stereo point's own measured noise. ``method`` ("features" or "legs",
+    default ``res.centre_method``): the features' disparity noise and the inliers' spreads, or the legs' edges'
+    spread over the rows (the standard error of their medians)."""
+    method = res.centre_method if method is None else method
+    if method == "legs":
+        z = float(res.legs.centre_xz[1])
+        se_px = 1.2533 * res.legs.edge_sd_px / math.sqrt(res.legs.n_rows)
+        return z * z / (info.fx * baseline_m) * math.sqrt(2.0) * se_px, z / info.fx * se_px
+    z = float(res.features_point_cam[2]) if res.features_point_cam is not None else float(res.depth_m)
     s_depth = math.hypot(z * z / (info.fx * baseline_m) * STEREO_DISPARITY_SIGMA_PX, res.depth_spread_m or 0.0)
     cols = np.asarray(res.points_left, float).reshape(-1, 2)[np.asarray(res.inliers, bool), 0]
     spread_px = 0.0
@@ -326,25 +348,44 @@ def _stereo_parts(res, info, baseline_m: float) -> tuple[float, float]:
     return s_depth, z / info.fx * math.hypot(STEREO_LATERAL_FLOOR_PX, spread_px)
 
 
+def _stereo_model_scale(res, info, baseline_m: float, method: str | None = None) -> tuple[float, float]:
+    """Metres per unit of the noise model's stereo terms, along and across the line of sight: 1 for the features'
+    body offset (in metres), ``z^2 / (f B)`` and ``z / f`` for the legs' disparity and column noise (in pixels)."""
+    method = res.centre_method if method is None else method
+    if method == "legs":
+        z = float(res.legs.centre_xz[1])
+        return z * z / (info.fx * baseline_m), z / info.fx
+    return 1.0, 1.0
+
+
+def _stereo_terms(noise: NoiseModel, method: str) -> tuple[float, float]:
+    if method == "legs":
+        return noise.legs_disparity_px, noise.legs_column_px
+    return noise.stereo_body_depth_m, noise.stereo_body_lateral_m
+
+
 def _view_rotation(pose, info) -> np.ndarray:
     """World from the camera's ground-plane (depth, lateral) axes."""
     th = float(pose[2]) + float(info.yaw_rad)
     return np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
 
 
-def _stereo_cov(parts: tuple[float, float], info, pose, noise: NoiseModel) -> np.ndarray:
-    """The features' own noise (:func:`_stereo_parts`) plus the body-point offset of ``noise``, on the camera's axes.
+def _stereo_cov(parts: tuple[float, float], model_sd: tuple[float, float], info, pose) -> np.ndarray:
+    """The stereo point's own noise (:func:`_stereo_parts`) plus the noise model's term (``model_sd``, metres:
+    :func:`_stereo_terms` times :func:`_stereo_model_scale`), on the camera's axes.
 
-    The features' spreads enter whole, not as standard errors (spread / sqrt(n)): the features are not independent
+    Features: their spreads enter whole, not as standard errors (spread / sqrt(n)): the features are not independent
     draws around the person's axis but sit on a few body parts (the hip line or one leg's edges at close range, one
     arm, the back of a turned torso), so their median is off the axis by up to their spread whatever their number
     (with the standard errors stereo claimed 5-20 times too little, NEES 10-19). Even whole, the spreads miss the
     offset of the body part itself: a turned person's features can all sit on one leg, or on the far corners of the
-    torso's underside, 100 mm behind the body's centre with a spread of 10 mm. ``noise.stereo_body_*_m`` is that
-    offset's spread over stances, calibrated against the simulator's truth (``--calibrate``).
+    torso's underside, 100 mm behind the body's centre with a spread of 10 mm; the body offset is that offset's
+    spread over stances. Legs: the midpoint of the legs' axes is the body's centre; what is left is the edges'
+    sub-pixel error, in disparity and column. Both terms are calibrated against the simulator's truth
+    (``--calibrate``).
     """
-    s_depth = math.hypot(parts[0], noise.stereo_body_depth_m)
-    s_lat = math.hypot(parts[1], noise.stereo_body_lateral_m)
+    s_depth = math.hypot(parts[0], model_sd[0])
+    s_lat = math.hypot(parts[1], model_sd[1])
     r = _view_rotation(pose, info)
     return r @ np.diag([s_depth**2 + 1e-6, s_lat**2 + 1e-6]) @ r.T
 
@@ -415,7 +456,7 @@ def run_experiment(
     i_omni = infos["omni_ir"]["omni"]
     baseline = float(np.linalg.norm(np.subtract(i_left.mount_m, i_right.mount_m)))
     det = create_detector("yolo_onnx", model_path=MODEL_PATH, threads=1)
-    cfg = StereoConfig()
+    cfg = StereoConfig(centre=STEREO_CENTRE)
     fuser = MapFuser(
         mode="map",
         prior="average",
@@ -455,10 +496,18 @@ def run_experiment(
                 stereo_ok = True
                 est["stereo"] = _world_of_body(pose_s, res.point_body)
                 parts = _stereo_parts(res, i_left, baseline)
-                covs["stereo"] = _stereo_cov(parts, i_left, pose_s, noise)
-                if keep_rows:  # calibration: the error on the camera's axes and the features' own variances
-                    err = _view_rotation(pose_s, i_left).T @ (est["stereo"] - true_xy)
-                    row_cal["stereo"] = [float(err[0]), float(err[1]), parts[0] ** 2, parts[1] ** 2]
+                g = _stereo_model_scale(res, i_left, baseline)
+                b = _stereo_terms(noise, res.centre_method)
+                covs["stereo"] = _stereo_cov(parts, (b[0] * g[0], b[1] * g[1]), i_left, pose_s)
+                r_lr = mount_rotation(i_left.model, i_left.yaw_rad)
+                est["stereo_features"] = _world_of_body(
+                    pose_s, r_lr @ res.features_point_cam + np.asarray(i_left.mount_m, float))
+                if keep_rows:  # calibration: per method, the error on the camera's axes, own variances, model scale
+                    for method, key in (("features", "stereo_features"), (res.centre_method, "stereo")):
+                        err = _view_rotation(pose_s, i_left).T @ (est[key] - true_xy)
+                        pm = _stereo_parts(res, i_left, baseline, method)
+                        gm = _stereo_model_scale(res, i_left, baseline, method)
+                        row_cal[f"stereo_{method}"] = [float(err[0]), float(err[1]), pm[0] ** 2, pm[1] ** 2, *gm]
         n_od = 0
         if d_omni is not None:
             n_od = _od_features(bo.images["omni"], d_omni.box, cfg)
@@ -489,6 +538,7 @@ def run_experiment(
             "vis_right": _truth_vis(bs.truth, "ir_right"),
             "vis_omni": _truth_vis(bo.truth, "omni"),
             "stereo_ok": stereo_ok,
+            "stereo_centre": res.centre_method if stereo_ok else None,
             "n_od": n_od,
             "n_stereo": n_stereo,
             "w_od": w_od,
@@ -569,12 +619,13 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
         sel = [r for r in rows if r["range"] == name]
         both = [r for r in sel if "stereo_err_mm" in r and "od_fusion_err_mm" in r]
         entry: dict[str, Any] = {"n": len(both), "n_ticks": len(sel)}
-        for m in ("stereo", "od_fusion", "average", "map"):
+        for m in ("stereo", "stereo_features", "od_fusion", "average", "map"):
             entry[f"{m}_mm"] = _stat(both, f"{m}_err_mm")
             entry[f"{m}_pos_mm"] = _stat(both, f"{m}_pos_mm")
             entry[f"{m}_signed_mm"] = _stat(both, f"{m}_signed_mm")  # mean estimated minus true distance
-            if m != "average":
+            if m not in ("average", "stereo_features"):
                 entry[f"{m}_nees"] = _stat(both, f"{m}_nees")
+        entry["stereo_legs_fraction"] = _mean([1.0 if r.get("stereo_centre") == "legs" else 0.0 for r in both])
         entry["n_stereo_only"] = sum(1 for r in sel if "stereo_err_mm" in r)
         entry["n_od_fusion_only"] = sum(1 for r in sel if "od_fusion_err_mm" in r)
         entry["map_uses_od_right"] = sum(1 for r in both if {"od_right", "od"} & set(r.get("map_weights", {})))
@@ -584,9 +635,12 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
     occlusion = {
         "n": len(occ),
         "stereo_mm": _stat(occ, "stereo_err_mm"),
+        "stereo_features_mm": _stat(occ, "stereo_features_err_mm"),
         "od_fusion_mm": _stat(occ, "od_fusion_err_mm"),
         "weighted_mm": _stat(occ, "weighted_err_mm"),
         "weighted_eq6_mm": _stat(occ, "weighted_eq6_err_mm"),
+        "stereo_legs_fraction": _mean([1.0 if r.get("stereo_centre") == "legs" else 0.0 for r in occ
+                                       if "stereo_err_mm" in r]),
         "n_stereo": sum(1 for r in occ if "stereo_err_mm" in r),
         "n_od_fusion": sum(1 for r in occ if "od_fusion_err_mm" in r),
         "n_weighted": sum(1 for r in occ if "weighted_err_mm" in r),
@@ -634,7 +688,11 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
             + ("; third source O-D ray x ir_right ray" if use_od_right else ""),
             f"noise model (calibrated on trials 1000-1007, never these ticks' truth): ray {noise.ray_sigma_px:g} px, "
             f"stereo body offset {noise.stereo_body_depth_m * 1e3:.1f} mm along the line of sight, "
-            f"{noise.stereo_body_lateral_m * 1e3:.1f} mm across",
+            f"{noise.stereo_body_lateral_m * 1e3:.1f} mm across (features); legs' midpoint "
+            f"{noise.legs_disparity_px:g} px of disparity, {noise.legs_column_px:g} px of column noise",
+            f"stereo: the midpoint of the legs' axes from their silhouettes (StereoConfig(centre={STEREO_CENTRE!r})), "
+            "else the paper's median of the matched features; stereo_features: the features' point on every "
+            "stereo tick",
             "*_nees: mean NEES of the claimed (MAP: fused) covariance against the truth; 2 when honest",
             "ray centres: warm-pixel (heat signature) centre inside each detection box; ring image: the middle of "
             "the legs' azimuths (the warm pixels below the camera's horizon that hang from the torso)",
@@ -698,16 +756,18 @@ def _f(v, nd=1) -> str:
 def format_tables(out: dict) -> str:
     p4, p5, p7 = out["paper"]["table_iv"], out["paper"]["table_v"], out["paper"]["table_vii"]
     lines = [
-        "TMF Tables IV / VII: mean |distance error| (mm), paper vs this simulation",
-        f"{'range':8s} {'n':>4s} | {'stereo':>13s} | {'O-D fusion':>13s} | {'average':>13s} | {'MAP':>13s}",
-        f"{'':8s} {'':>4s} | {'paper   sim':>13s} | {'paper   sim':>13s} | {'paper   sim':>13s} | {'paper   sim':>13s}",
+        "TMF Tables IV / VII: mean |distance error| (mm), paper vs this simulation (stereo here: the legs' midpoint; "
+        "feat.: the paper's median of the matched features)",
+        f"{'range':8s} {'n':>4s} | {'stereo':>20s} | {'O-D fusion':>13s} | {'average':>13s} | {'MAP':>13s}",
+        f"{'':8s} {'':>4s} | {'paper   sim  feat.':>20s} | {'paper   sim':>13s} | {'paper   sim':>13s} | "
+        f"{'paper   sim':>13s}",
     ]
     for name in ("close", "medium", "long"):
         e = out["ranges"][name]
         pav = p7["average"].get(f"{name}_mm")
         pmap = p7["map"].get(f"{name}_mm")
         lines.append(
-            f"{name:8s} {e['n']:4d} | {_f(p4[name]['stereo_mm'])} {_f(e['stereo_mm'])} | "
+            f"{name:8s} {e['n']:4d} | {_f(p4[name]['stereo_mm'])} {_f(e['stereo_mm'])} {_f(e['stereo_features_mm'])} | "
             f"{_f(p4[name]['od_fusion_mm'])} {_f(e['od_fusion_mm'])} | {_f(pav)} {_f(e['average_mm'])} | "
             f"{_f(pmap)} {_f(e['map_mm'])}"
         )
@@ -717,7 +777,9 @@ def format_tables(out: dict) -> str:
         "TMF Table V: occlusion, mean |distance error| (mm) over each method's ticks",
         f"{'method':12s} {'paper':>7s} {'sim':>7s} {'n':>4s}  features(paper/sim)",
         f"{'stereo':12s} {_f(p5['stereo']['error_mm']):>7s} {_f(o['stereo_mm']):>7s} {o['n_stereo']:4d}  "
-        f"{p5['stereo']['avg_features']}/{_f(o['avg_features_stereo'])}",
+        f"{p5['stereo']['avg_features']}/{_f(o['avg_features_stereo'])}  (legs' midpoint on "
+        f"{_f(100 * (o['stereo_legs_fraction'] or 0.0), 0).strip()} % of the ticks)",
+        f"{'  features':12s} {'':>7s} {_f(o['stereo_features_mm']):>7s} {o['n_stereo']:4d}  (the paper's median)",
         f"{'O-D fusion':12s} {_f(p5['od_fusion']['error_mm']):>7s} {_f(o['od_fusion_mm']):>7s} "
         f"{o['n_od_fusion']:4d}  {p5['od_fusion']['avg_features']}/{_f(o['avg_features_od'])}",
         f"{'weighted':12s} {_f(p5['weighted']['error_mm']):>7s} {_f(o['weighted_mm']):>7s} "

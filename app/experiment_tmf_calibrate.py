@@ -10,18 +10,21 @@ evaluation (trials 0 to N-1) never uses, and only the static ranges (the person 
 
 * ``ray_sigma_px``: the O-D fusion's covariance is proportional to the pixel noise squared, so the NEES at 1 px
   gives it in closed form: ``sqrt(mean NEES_1px / 2)``.
-* ``stereo_body_depth_m`` / ``stereo_body_lateral_m``: per axis of the left camera (along and across the line of
-  sight), the ``b`` with ``mean(e^2 / (v + b^2)) = 1``, where ``e`` is the stereo error on that axis and ``v`` the
-  features' own variance (:func:`app.experiment_tmf._stereo_parts`); 0 when the features' own variance is honest
-  already.
+* ``stereo_body_depth_m`` / ``stereo_body_lateral_m`` (the features' median) and ``legs_disparity_px`` /
+  ``legs_column_px`` (the legs' midpoint): per axis of the left camera (along and across the line of sight), the
+  ``b`` with ``mean(e^2 / (v + (b g)^2)) = 1``, where ``e`` is that stereo point's error on the axis, ``v`` its own
+  variance (:func:`app.experiment_tmf._stereo_parts`) and ``g`` the metres per unit of ``b``
+  (:func:`app.experiment_tmf._stereo_model_scale`: 1 for the body offset, ``z^2 / (f B)`` and ``z / f`` for the
+  legs' pixels); 0 when the own variance is honest already. Every stereo tick gives a features row; the ticks where
+  the legs were found give a legs row too.
 
-One model serves every range. Fitted per range the offset is a close-range effect (16 / 45 mm there, where the
-camera sees the body from the hips down; 0 at medium and long range, where the features' own spread covers it);
-the report shows those per-range fits too.
+One model serves every range; the report shows the per-range fits too (the features' body offset is a close-range
+effect: 16 / 45 mm there, where the camera sees the body from the hips down, 0 at medium and long range).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -34,22 +37,27 @@ CALIBRATION_TRIALS = tuple(range(1000, 1008))
 CALIBRATION_TICKS = 170  # the three static ranges; the occlusion comes after
 
 
-def fit_body_offset(errors, own_variances) -> float:
-    """The ``b >= 0`` that makes ``mean(e^2 / (v + b^2))`` equal 1 (one axis); 0 when it is at most 1 already."""
+def fit_body_offset(errors, own_variances, scale=None) -> float:
+    """The ``b >= 0`` that makes ``mean(e^2 / (v + (b g)^2))`` equal 1 (one axis; ``g``: ``scale``, default 1);
+    0 when it is at most 1 already."""
     e2 = np.square(np.asarray(errors, float))
     v = np.asarray(own_variances, float)
-    if e2.shape != v.shape or e2.size == 0:
-        raise ValueError(f"need as many errors as variances, and at least one: {e2.shape} vs {v.shape}")
+    g2 = np.ones_like(e2) if scale is None else np.square(np.asarray(scale, float))
+    if e2.shape != v.shape or e2.shape != g2.shape or e2.size == 0:
+        raise ValueError(f"need as many errors as variances and scales, and at least one: {e2.shape} vs {v.shape}"
+                         f" vs {g2.shape}")
     if not (np.all(np.isfinite(e2)) and np.all(np.isfinite(v)) and np.all(v > 0)):
         raise ValueError("errors must be finite and variances finite and > 0")
+    if not (np.all(np.isfinite(g2)) and np.all(g2 > 0)):
+        raise ValueError("scales must be finite and > 0")
 
     def excess(b: float) -> float:
-        return float(np.mean(e2 / (v + b * b))) - 1.0
+        return float(np.mean(e2 / (v + b * b * g2))) - 1.0
 
     if excess(0.0) <= 0.0:
         return 0.0
-    hi = math.sqrt(float(e2.max())) * 2.0 + 1e-9  # at b^2 > 4 max(e^2) the mean is below 1/4
-    return float(optimize.brentq(excess, 0.0, hi, xtol=1e-7))
+    hi = math.sqrt(float(np.max(e2 / g2))) * 2.0 + 1e-9  # at b^2 g^2 > 4 e^2 every term is below 1/4
+    return float(optimize.brentq(excess, 0.0, hi, xtol=1e-9))
 
 
 def fit_ray_sigma(nees_at_1px) -> float:
@@ -69,7 +77,7 @@ def _calibration_trial(k: int, stance_sd_deg: float, max_ticks: int) -> list[dic
     out = run_experiment(max_ticks=max_ticks, progress=False, scenario=scenario,
                          noise=NoiseModel(ray_sigma_px=1.0), keep_rows=True)
     return [{"range": r["range"], **r["cal"]} for r in out["rows"]
-            if r["range"] is not None and "stereo" in r["cal"] and "od_fusion" in r["cal"]]
+            if r["range"] is not None and "stereo_features" in r["cal"] and "od_fusion" in r["cal"]]
 
 
 def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, jobs: int | None = None,
@@ -85,34 +93,59 @@ def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, job
     ticks = [t for p in per_trial for t in p]
     if not ticks:
         raise ValueError("no calibration tick had both a stereo and an O-D fusion estimate")
-    st = np.array([t["stereo"] for t in ticks], float)  # (n, 4): e_depth, e_lateral, v_depth, v_lateral
+    st = np.array([t["stereo_features"] for t in ticks], float)  # (n, 6): e_depth, e_lat, v_depth, v_lat, g_d, g_l
+    lg = np.array([t["stereo_legs"] for t in ticks if "stereo_legs" in t], float).reshape(-1, 6)
     od = np.array([t["od_fusion"] for t in ticks], float)
-    fit = NoiseModel(ray_sigma_px=fit_ray_sigma(od),
-                     stereo_body_depth_m=fit_body_offset(st[:, 0], st[:, 2]),
-                     stereo_body_lateral_m=fit_body_offset(st[:, 1], st[:, 3]))
+    default = NoiseModel()
 
-    def nees_of(model: NoiseModel) -> dict[str, float]:
-        vd = st[:, 2] + model.stereo_body_depth_m**2
-        vl = st[:, 3] + model.stereo_body_lateral_m**2
-        return {"stereo": float(np.mean(st[:, 0] ** 2 / vd + st[:, 1] ** 2 / vl)),
+    def fit_axis(rows: np.ndarray, axis: int, fallback: float) -> float:
+        return fit_body_offset(rows[:, axis], rows[:, 2 + axis], rows[:, 4 + axis]) if len(rows) else fallback
+
+    fit = NoiseModel(ray_sigma_px=fit_ray_sigma(od),
+                     stereo_body_depth_m=fit_axis(st, 0, default.stereo_body_depth_m),
+                     stereo_body_lateral_m=fit_axis(st, 1, default.stereo_body_lateral_m),
+                     legs_disparity_px=fit_axis(lg, 0, default.legs_disparity_px),
+                     legs_column_px=fit_axis(lg, 1, default.legs_column_px))
+
+    def stereo_nees(rows: np.ndarray, b_depth: float, b_lat: float) -> float | None:
+        if not len(rows):
+            return None
+        vd = rows[:, 2] + (b_depth * rows[:, 4]) ** 2
+        vl = rows[:, 3] + (b_lat * rows[:, 5]) ** 2
+        return float(np.mean(rows[:, 0] ** 2 / vd + rows[:, 1] ** 2 / vl))
+
+    def nees_of(model: NoiseModel) -> dict[str, float | None]:
+        return {"stereo_features": stereo_nees(st, model.stereo_body_depth_m, model.stereo_body_lateral_m),
+                "stereo_legs": stereo_nees(lg, model.legs_disparity_px, model.legs_column_px),
                 "od_fusion": float(np.mean(od) / model.ray_sigma_px**2)}
+
+    def rms_mm(rows: np.ndarray, axis: int) -> float | None:
+        return float(np.sqrt(np.mean(rows[:, axis] ** 2)) * 1e3) if len(rows) else None
 
     ranges = {}
     for name in ("close", "medium", "long"):
         sel = [i for i, t in enumerate(ticks) if t["range"] == name]
-        ranges[name] = {"n": len(sel),
-                        "stereo_rms_depth_mm": float(np.sqrt(np.mean(st[sel, 0] ** 2)) * 1e3) if sel else None,
-                        "stereo_rms_lateral_mm": float(np.sqrt(np.mean(st[sel, 1] ** 2)) * 1e3) if sel else None,
-                        "stereo_body_depth_m": fit_body_offset(st[sel, 0], st[sel, 2]) if sel else None,
-                        "stereo_body_lateral_m": fit_body_offset(st[sel, 1], st[sel, 3]) if sel else None,
+        sel_l = np.array([t["stereo_legs"] for t in ticks if t["range"] == name and "stereo_legs" in t],
+                         float).reshape(-1, 6)
+        ranges[name] = {"n": len(sel), "n_legs": len(sel_l),
+                        "stereo_rms_depth_mm": rms_mm(st[sel], 0), "stereo_rms_lateral_mm": rms_mm(st[sel], 1),
+                        "legs_rms_depth_mm": rms_mm(sel_l, 0), "legs_rms_lateral_mm": rms_mm(sel_l, 1),
+                        "stereo_body_depth_m": fit_axis(st[sel], 0, math.nan) if sel else None,
+                        "stereo_body_lateral_m": fit_axis(st[sel], 1, math.nan) if sel else None,
+                        "legs_disparity_px": fit_axis(sel_l, 0, math.nan) if len(sel_l) else None,
+                        "legs_column_px": fit_axis(sel_l, 1, math.nan) if len(sel_l) else None,
                         "ray_sigma_px": fit_ray_sigma(od[sel]) if sel else None}
     return {
         "trials": list(trials), "stance_sd_deg": sd, "max_ticks": max_ticks, "n_ticks": len(ticks),
-        "fit": {"ray_sigma_px": fit.ray_sigma_px, "stereo_body_depth_m": fit.stereo_body_depth_m,
-                "stereo_body_lateral_m": fit.stereo_body_lateral_m},
+        "n_legs_ticks": len(lg),
+        "fit": dataclasses.asdict(fit),
         "mean_nees_current": nees_of(NoiseModel()), "mean_nees_fit": nees_of(fit), "ranges": ranges,
         "wall_s": time.perf_counter() - t0,
     }
+
+
+def _nees_pair(cur: float | None, new: float | None) -> str:
+    return "n/a" if cur is None or new is None else f"{cur:.2f} -> {new:.2f}"
 
 
 def format_calibration(out: dict[str, Any]) -> str:
@@ -120,19 +153,29 @@ def format_calibration(out: dict[str, Any]) -> str:
     cur, new = out["mean_nees_current"], out["mean_nees_fit"]
     lines = [
         f"TMF noise-model calibration: {len(out['trials'])} stances (trials {out['trials'][0]}-{out['trials'][-1]}), "
-        f"{out['n_ticks']} static-range ticks, against the simulator's truth",
+        f"{out['n_ticks']} static-range ticks ({out['n_legs_ticks']} with the legs found), against the simulator's "
+        "truth",
         f"  ray_sigma_px          = {f['ray_sigma_px']:.3f}",
         f"  stereo_body_depth_m   = {f['stereo_body_depth_m']:.4f}",
         f"  stereo_body_lateral_m = {f['stereo_body_lateral_m']:.4f}",
-        f"mean NEES (2 when honest): stereo {cur['stereo']:.2f} -> {new['stereo']:.2f}, "
-        f"O-D fusion {cur['od_fusion']:.2f} -> {new['od_fusion']:.2f} (current defaults -> fit)",
+        f"  legs_disparity_px     = {f['legs_disparity_px']:.3f}",
+        f"  legs_column_px        = {f['legs_column_px']:.3f}",
+        "mean NEES (2 when honest; current defaults -> fit): stereo features "
+        f"{_nees_pair(cur['stereo_features'], new['stereo_features'])}, stereo legs "
+        f"{_nees_pair(cur['stereo_legs'], new['stereo_legs'])}, "
+        f"O-D fusion {_nees_pair(cur['od_fusion'], new['od_fusion'])}",
     ]
     for name, r in out["ranges"].items():
         if r["n"]:
             bd, bl = r["stereo_body_depth_m"] * 1e3, r["stereo_body_lateral_m"] * 1e3
-            lines.append(f"  {name:6s} {r['n']:4d} ticks: stereo rms error {r['stereo_rms_depth_mm']:.1f} mm along the "
-                         f"line of sight, {r['stereo_rms_lateral_mm']:.1f} mm across; fitted on this range alone: "
-                         f"body offset {bd:.1f} / {bl:.1f} mm, ray {r['ray_sigma_px']:.2f} px")
+            line = (f"  {name:6s} {r['n']:4d} ticks: features rms error {r['stereo_rms_depth_mm']:.1f} mm along the "
+                    f"line of sight, {r['stereo_rms_lateral_mm']:.1f} mm across (body offset fitted here alone "
+                    f"{bd:.1f} / {bl:.1f} mm)")
+            if r["n_legs"]:
+                line += (f"; legs ({r['n_legs']} ticks) {r['legs_rms_depth_mm']:.1f} / "
+                         f"{r['legs_rms_lateral_mm']:.1f} mm ({r['legs_disparity_px']:.2f} / "
+                         f"{r['legs_column_px']:.2f} px)")
+            lines.append(line + f"; ray {r['ray_sigma_px']:.2f} px")
     lines.append("the defaults live in app/experiment_tmf.py (NoiseModel)")
     return "\n".join(lines)
 

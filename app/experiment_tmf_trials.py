@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-RANGE_METHODS = ("stereo", "od_fusion", "average", "map")
-OCCLUSION_METHODS = ("stereo", "od_fusion", "weighted", "weighted_eq6")
+RANGE_METHODS = ("stereo_features", "stereo", "od_fusion", "average", "map")  # stereo_features: the paper's stereo
+OCCLUSION_METHODS = ("stereo_features", "stereo", "od_fusion", "weighted", "weighted_eq6")
 DEFAULT_STANCE_SD_DEG = 15.0
 BOOTSTRAP = 2000
 
@@ -156,8 +156,9 @@ def _report(progress: bool, done: int, n: int, t0: float) -> None:
 def _ci(e: dict, m: str) -> str:
     v, ci = e.get(f"{m}_mm"), e.get(f"{m}_ci95")
     if v is None:
-        return f"{'n/a':>19s}"
-    return f"{v:5.1f} [{ci[0]:5.1f},{ci[1]:5.1f}]"
+        return f"{'n/a':>22s}"
+    nd = 2 if v < 10.0 else 1  # sub-millimetre differences matter where the errors are a few millimetres
+    return f"{v:6.{nd}f} [{ci[0]:6.{nd}f},{ci[1]:6.{nd}f}]"
 
 
 def format_trials(out: dict) -> str:
@@ -166,8 +167,8 @@ def format_trials(out: dict) -> str:
         f"TMF over {tr['n']} drawn stances (trials {tr.get('first', 0)}-{tr.get('first', 0) + tr['n'] - 1}; turn at "
         f"each pause ~ N(0, {tr['stance_sd_deg']:g} deg), seed moved on): "
         "mean over trials of |distance error| (mm) [95 % bootstrap interval]",
-        f"{'range':8s} {'trials':>6s} | {'stereo':>19s} | {'O-D fusion':>19s} | {'average':>19s} | {'MAP':>19s} | "
-        "MAP below both",
+        f"{'range':8s} {'trials':>6s} | {'paper stereo':>22s} | {'stereo':>22s} | {'O-D fusion':>22s} | "
+        f"{'average':>22s} | {'MAP':>22s} | MAP below both (stereo, O-D fusion)",
     ]
     for name in ("close", "medium", "long"):
         e = out["ranges"][name]
@@ -177,7 +178,8 @@ def format_trials(out: dict) -> str:
     lines += [
         "",
         f"occlusion ({o['n_trials']} trials): " + ", ".join(
-            f"{label} {_ci(o, m).strip()}" for label, m in (("stereo", "stereo"), ("O-D fusion", "od_fusion"),
+            f"{label} {_ci(o, m).strip()}" for label, m in (("paper stereo", "stereo_features"), ("stereo", "stereo"),
+                                                             ("O-D fusion", "od_fusion"),
                                                              ("weighted", "weighted"),
                                                              ("eq. 6 only", "weighted_eq6")))
         + f"; weighted at or below both in {o['weighted_wins']}/{o['n_trials']} trials",

@@ -180,7 +180,8 @@ def calibrated_cameras(cams: dict[str, CameraInfo], config: MissionConfig) -> di
 
 def _ranging(config: MissionConfig, cameras: dict[str, CameraInfo]) -> Any:
     r = config.ranging
-    offered = {"pixel_sigma_px": r.pixel_sigma_px, "right_camera": r.right_camera, "cameras": cameras}
+    offered = {"pixel_sigma_px": r.pixel_sigma_px, "right_camera": r.right_camera, "cameras": cameras,
+               "stereo_centre": r.stereo_centre}
     accepted = set(ranging_options(r.source))
     return create_ranging(r.source, **{k: v for k, v in offered.items() if k in accepted})
 

@@ -7,12 +7,11 @@ covariance intersection, and Hungarian assignment, against a plain average in th
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 import numpy as np
 
-from bench.results import write_json
+from bench.results import median_ms, write_json
 from perception.assignment import Assigner
 from perception.fusion import MapFuser, SensorEstimate, covariance_intersection, map_fuse
 
@@ -24,16 +23,6 @@ def _estimates(rng: np.random.Generator, k: int) -> list[SensorEstimate]:
         cov = a @ a.T + np.eye(2) * 0.01
         out.append(SensorEstimate(f"robot{i}", "stereo_ir", rng.normal([3.0, 2.0], 0.1), cov, 0.0))
     return out
-
-
-def _median_ms(fn, repeats: int) -> float:
-    fn()
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return 1000.0 * float(np.median(ts))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -49,11 +38,11 @@ def main(argv: list[str] | None = None) -> int:
     targets = {f"person{j}": rng.uniform(0, 10, 2) for j in range(10)}
     assigner = Assigner(gate_m=8.0, switch_penalty_m=0.5)
     res = {
-        "average_ms": _median_ms(lambda: np.mean([e.xy for e in est], axis=0), args.repeats),
-        "map_fuse_ms": _median_ms(lambda: map_fuse(est), args.repeats),
-        "map_fuser_ms": _median_ms(lambda: fuser.fuse(est), args.repeats),
-        "covariance_intersection_ms": _median_ms(lambda: covariance_intersection(est), max(args.repeats // 10, 5)),
-        "hungarian_ms": _median_ms(lambda: assigner.assign(robots, targets), args.repeats),
+        "average_ms": median_ms(lambda: np.mean([e.xy for e in est], axis=0), args.repeats),
+        "map_fuse_ms": median_ms(lambda: map_fuse(est), args.repeats),
+        "map_fuser_ms": median_ms(lambda: fuser.fuse(est), args.repeats),
+        "covariance_intersection_ms": median_ms(lambda: covariance_intersection(est), max(args.repeats // 10, 5)),
+        "hungarian_ms": median_ms(lambda: assigner.assign(robots, targets), args.repeats),
     }
     print(f"fusion benchmark: {args.robots} robots' estimates, median of {args.repeats} runs")
     for k, v in res.items():

@@ -1,10 +1,25 @@
-"""What every benchmark does with its figures: print them, and with ``--json FILE`` keep them."""
+"""What every benchmark does with its figures: time them, print them, and with ``--json FILE`` keep them."""
 
 from __future__ import annotations
 
 import json
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+import numpy as np
+
+
+def median_ms(fn: Callable[[], object], repeats: int) -> float:
+    """Median wall time of ``fn()`` over ``repeats`` calls, in milliseconds, after one warm-up call."""
+    fn()
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return 1000.0 * float(np.median(ts))
 
 
 def write_json(path: Path | None, result: dict[str, Any]) -> None:

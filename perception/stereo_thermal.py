@@ -15,6 +15,12 @@ consistency check (the right patch, searched back in the left image, must land o
 came from). Per-feature depths are combined robustly: median, MAD outlier rejection, median of
 the inliers. Features are taken on the warm (Otsu) pixels of the box: the person's heat signature.
 
+``StereoConfig(centre="legs")`` then places the person at the midpoint of the two legs' axes, triangulated
+from their silhouettes (:mod:`perception.stereo_legs`), with the features' depth as the first range that pairs
+the two images' edges; where the box does not show two legs (one hidden behind the other, a cut leg, the
+right camera occluded) it keeps the features' median. The features' median is a body point, not the body's
+centre: on a turned person at 0.76 m they can all sit on the far leg's edge, 32 mm behind the centre.
+
 Frames: ``point_cam`` is in the left camera's optical frame (OpenCV: x right, y down, z forward =
 depth), like :mod:`perception.cameras`; ``point_body`` is the same point in the robot body frame
 (x forward, y left, z up), through ``mount_rotation`` and ``CameraInfo.mount_m``.
@@ -31,6 +37,7 @@ import numpy as np
 
 from perception.cameras import mount_rotation
 from perception.frames import Box, CameraInfo
+from perception.stereo_legs import LegsFit, fit_legs
 
 MAD_TO_SIGMA = 1.4826
 
@@ -55,18 +62,23 @@ class StereoConfig:
     min_matches: int = 5  # fewer inliers than this: invalid
     warm_only: bool = True  # features only on the warm pixels of the box (Otsu threshold), dilated
     warm_dilate_px: int = 3
+    centre: str = "features"  # "features": the paper's median of the matched features; "legs": see the module doc
+    legs_min_rows: int = 8  # rows that must show both legs (and each used right-image edge)
+    legs_tolerance: float = 0.25  # a right-image edge pairs within this fraction of the features' disparity
+    legs_radius_m: tuple[float, float] = (0.02, 0.25)  # a leg's plausible radius
+    legs_spacing_m: tuple[float, float] = (0.05, 1.0)  # plausible distance between the two legs' axes
 
     def __post_init__(self) -> None:
         def need(ok: bool, msg: str) -> None:
             if not ok:
                 raise ValueError(f"StereoConfig: {msg}")
 
-        for name in ("max_features", "feature_block", "lk_window", "min_matches", "warm_dilate_px"):
+        for name in ("max_features", "feature_block", "lk_window", "min_matches", "warm_dilate_px", "legs_min_rows"):
             v = getattr(self, name)
             need(isinstance(v, (int, np.integer)) and not isinstance(v, bool), f"{name} must be an int, got {v!r}")
         for name in ("quality_level", "min_distance_px", "max_disparity_px", "min_disparity_px", "max_vertical_px",
                      "min_score", "uniqueness", "lr_tolerance_px", "max_level_diff", "max_contrast_ratio", "mad_k",
-                     "mad_floor"):
+                     "mad_floor", "legs_tolerance"):
             v = getattr(self, name)
             need(isinstance(v, Real) and not isinstance(v, bool) and math.isfinite(v),
                  f"{name} must be a finite number, got {v!r}")
@@ -89,6 +101,15 @@ class StereoConfig:
         need(self.mad_floor >= 0.0, f"mad_floor must be >= 0, got {self.mad_floor}")
         need(self.min_matches >= 1, f"min_matches must be >= 1, got {self.min_matches}")
         need(self.warm_dilate_px >= 0, f"warm_dilate_px must be >= 0, got {self.warm_dilate_px}")
+        need(self.centre in ("features", "legs"), f"centre must be 'features' or 'legs', got {self.centre!r}")
+        need(self.legs_min_rows >= 1, f"legs_min_rows must be >= 1, got {self.legs_min_rows}")
+        need(0.0 < self.legs_tolerance < 0.5, f"legs_tolerance must be in (0, 0.5) (two legs can be a baseline "
+             f"apart: a wider window pairs the wrong leg), got {self.legs_tolerance}")
+        for name in ("legs_radius_m", "legs_spacing_m"):
+            lo_hi = getattr(self, name)
+            need(isinstance(lo_hi, tuple) and len(lo_hi) == 2
+                 and all(isinstance(v, Real) and not isinstance(v, bool) and math.isfinite(v) for v in lo_hi)
+                 and 0.0 < lo_hi[0] < lo_hi[1], f"{name} must be a (low, high) pair with 0 < low < high, got {lo_hi!r}")
 
 
 @dataclass(frozen=True)
@@ -106,6 +127,9 @@ class StereoResult:
     points_right: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     point_body: np.ndarray | None = None  # (3,) robot body frame (x forward, y left, z up)
     depth_spread_m: float | None = None  # 1.4826 * MAD of the inlier depths
+    centre_method: str = "features"  # what point_cam is: "features" (their median) or "legs" (the legs' midpoint)
+    legs: LegsFit | None = None  # the legs' fit, with centre="legs" when it succeeded
+    features_point_cam: np.ndarray | None = None  # (3,) the features' median point, also when the legs' replaced it
 
 
 def depth_from_disparity(d_px, f_px: float, baseline_m: float) -> np.ndarray:
@@ -295,7 +319,29 @@ def locate_person(left, right, box: Box, info_left: CameraInfo, baseline_m: floa
     spread = MAD_TO_SIGMA * float(np.median(np.abs(zi - depth)))
     u, vv = np.median(pl_a[inl], axis=0)
     p_cam = np.array([(u - info_left.cx) * depth / info_left.fx, (vv - info_left.cy) * depth / info_left.fy, depth])
+    p_features = p_cam
+    legs = _legs(left, right, (bx, by, bw, bh), info_left, baseline_m, depth, cfg) if cfg.centre == "legs" else None
+    if legs is not None:
+        x, z = (float(c) for c in legs.centre_xz)
+        p_cam = np.array([x, (legs.row_px - info_left.cy) * z / info_left.fy, z])
+        depth = z
     p_body = mount_rotation(info_left.model, info_left.yaw_rad) @ p_cam + np.asarray(info_left.mount_m, float)
     return StereoResult(point_cam=p_cam, depth_m=depth, n_features=n_features, n_matched=n_matched, disparities=d,
                         valid=True, reason="ok", n_inliers=n_inl, inliers=inl, points_left=pl_a, points_right=pr_a,
-                        point_body=p_body, depth_spread_m=spread)
+                        point_body=p_body, depth_spread_m=spread, centre_method="features" if legs is None else "legs",
+                        legs=legs, features_point_cam=p_features)
+
+
+def _legs(left, right, box, info_left: CameraInfo, baseline_m: float, depth_hint: float,
+          cfg: StereoConfig) -> LegsFit | None:
+    """The legs' fit when it is plausible (each radius and the axes' spacing within the config's bounds)."""
+    fit = fit_legs(left, right, box, info_left.fx, info_left.cx, baseline_m, depth_hint, min_rows=cfg.legs_min_rows,
+                   tolerance=cfg.legs_tolerance)
+    if fit is None:
+        return None
+    spacing = float(np.linalg.norm(fit.axes_xz[0] - fit.axes_xz[1]))
+    r_lo, r_hi = cfg.legs_radius_m
+    s_lo, s_hi = cfg.legs_spacing_m
+    if not (np.all((fit.radii_m >= r_lo) & (fit.radii_m <= r_hi)) and s_lo <= spacing <= s_hi):
+        return None
+    return fit

@@ -67,9 +67,14 @@ def test_long_and_medium_range_map(result):
     # the ring ray through the middle of the legs' azimuths (the silhouette's median azimuth, off by the perspective
     # of the deep torso, gave 15.7 and 4.1 mm): 5.9 and 1.5 mm
     assert long["od_fusion_mm"] < 9.0 and medium["od_fusion_mm"] < 3.0
-    # medium: the O-D fusion (1.5 mm) is far better than its claimed covariance (calibrated over stances, where it
-    # averages 6 mm there), so MAP (1.9 mm) does not beat it in this one stance; it beats stereo
-    assert medium["map_mm"] < medium["stereo_mm"]
+    # medium: stereo (the legs' midpoint, 1.2 mm) and the O-D fusion (1.5 mm) err on the same side, so MAP (1.2 mm)
+    # cannot beat both; it follows stereo, whose claimed covariance (about 2 mm) is a quarter of the O-D fusion's
+    assert medium["map_mm"] < medium["od_fusion_mm"] and abs(medium["map_mm"] - medium["stereo_mm"]) < 0.2
+    # the legs' midpoint against the paper's median of the features: 4.1 against 5.6 mm and 1.2 against 6.4 mm
+    # in distance, and in 2-D position 4.1 against 37 and 1.4 against 44 mm (the features sit on the near surfaces)
+    for e in (long, medium):
+        assert e["stereo_legs_fraction"] == 1.0
+        assert e["stereo_mm"] < e["stereo_features_mm"] and e["stereo_pos_mm"] < 0.5 * e["stereo_features_pos_mm"]
 
 
 def test_claimed_covariances_are_honest(result):
@@ -81,19 +86,21 @@ def test_claimed_covariances_are_honest(result):
     assert 0.05 < long["od_fusion_nees"] < 3.0
     for name in ("long", "medium"):
         assert result["ranges"][name]["map_nees"] < 2.0
+        assert result["ranges"][name]["stereo_nees"] < 3.0  # the legs' midpoint (0.6 in this stance)
 
 
 @pytest.mark.slow
 def test_full_run_close_range_and_occlusion(full):
-    """Close range: stereo alone (2.9 mm) and O-D fusion (8.4 mm: the legs' silhouette is still 0.3 degrees off the
-    person's bearing) err on the same side in depth, so no convex blend of the two beats stereo on the distance
-    error; MAP (4.7 mm) sits between them and beats both in 2-D."""
+    """Close range: stereo (the legs' midpoint, 0.1 mm; the paper's features 2.9 mm) and the O-D fusion (8.4 mm: the
+    legs' silhouette in the ring image is still 0.3 degrees off the person's bearing) err on the same side in depth,
+    so no convex blend of the two beats stereo on the distance error; MAP (0.2 mm) follows stereo, whose claimed
+    covariance (about 1 mm) is an order of magnitude below the O-D fusion's."""
     close = full["ranges"]["close"]
     assert close["n"] >= 40
     assert close["od_fusion_mm"] < 12.0  # 19.7 mm with the silhouette's median azimuth
     assert close["map_mm"] < close["od_fusion_mm"] and close["map_mm"] < close["average_mm"]
-    assert close["map_mm"] < 2.0 * close["stereo_mm"]
-    assert close["map_pos_mm"] < min(close["stereo_pos_mm"], close["od_fusion_pos_mm"])
+    assert close["stereo_legs_fraction"] == 1.0 and close["stereo_mm"] < 1.0 < close["stereo_features_mm"]
+    assert close["map_mm"] < close["stereo_mm"] + 0.2 and close["map_pos_mm"] < close["stereo_pos_mm"] + 0.2
     assert set(full["goals"]) == {
         "map_below_both_close",
         "map_below_both_medium",
@@ -103,10 +110,11 @@ def test_full_run_close_range_and_occlusion(full):
     # Table V: the pole hides half of the person from ir_right; stereo features drop, the O-D weight rises
     occ = full["occlusion"]
     assert occ["n"] >= 100 and occ["both"]["n"] >= 100
-    # the O-D fusion (8.2 mm; 19.9 mm with the silhouette's median azimuth) is well below stereo (33 mm), and the
-    # eq. 6 blend of the counts alone (11.4 mm) sits between them. Scaled by each sensor's MAP share (the paper's
-    # "MAP estimation proportionally applied"), the weighted position (7.4 mm) is below both: stereo still pulls,
-    # but by 3 % instead of 28 %, and its error (short) and the O-D fusion's (long) partly cancel
+    # the O-D fusion (8.2 mm; 19.9 mm with the silhouette's median azimuth) is well below stereo (31 mm: the walking
+    # person shows two whole legs on 7 % of the ticks, the features' median on the rest), and the eq. 6 blend of the
+    # counts alone (11.5 mm) sits between them. Scaled by each sensor's MAP share (the paper's "MAP estimation
+    # proportionally applied"), the weighted position (7.1 mm) is below both: stereo still pulls, but by 7 %
+    # instead of 28 %, and its error (short) and the O-D fusion's (long) partly cancel
     assert occ["od_fusion_mm"] < 12.0
     assert occ["weighted_eq6_mm"] < occ["stereo_mm"]
     assert occ["weighted_mm"] <= occ["od_fusion_mm"] and occ["weighted_mm"] < occ["weighted_eq6_mm"]
@@ -187,9 +195,9 @@ def test_ring_centre_bearing_on_rendered_person():
 def test_od_right_merged_by_covariance_intersection():
     """With the O-D x ir_right triangulation as a third source (correlated with the O-D fusion through the shared
     O-D ray, so the two are merged by covariance intersection before MAP), MAP uses it at every range and beats
-    both sensors at long range (measured: 0.6 mm against 5.6 / 5.9; close 0.5 against 2.9 / 8.4, medium 1.8
-    against 6.4 / 1.5). It stays off by default: over 24 drawn stances it makes close range worse (9.0 mm
-    against 6.5 without it)."""
+    both sensors at long range (measured: 1.8 mm against 4.1 / 5.9) and at medium range (0.95 against 1.2 / 1.5);
+    close range 0.14 against 0.07 / 8.4. It stays off by default: see the README for what it does over 24 drawn
+    stances."""
     from app.experiment_tmf import run_experiment
 
     out = run_experiment(progress=False, od_right=True)

@@ -24,6 +24,22 @@ def test_body_offset_recovers_a_known_offset():
     assert np.mean(errors**2 / (own + b * b)) == pytest.approx(1.0, abs=1e-6)
 
 
+def test_scaled_offset_recovers_a_pixel_noise():
+    # the legs' model: b pixels of disparity noise, g = z^2 / (f B) metres per pixel, z from 0.7 to 3 m
+    rng = np.random.default_rng(5)
+    z = rng.uniform(0.7, 3.0, 20000)
+    g = z * z / (686.0 * 0.2)
+    own = np.full_like(z, 1e-4**2)
+    errors = rng.normal(0.0, np.sqrt(own + (0.25 * g) ** 2))
+    b = fit_body_offset(errors, own, g)
+    assert b == pytest.approx(0.25, rel=0.03)
+    assert np.mean(errors**2 / (own + (b * g) ** 2)) == pytest.approx(1.0, abs=1e-6)
+    with pytest.raises(ValueError, match="scales"):
+        fit_body_offset([1.0], [1.0], [0.0])
+    with pytest.raises(ValueError, match="as many errors"):
+        fit_body_offset([1.0], [1.0], [1.0, 2.0])
+
+
 def test_body_offset_is_zero_when_the_own_variance_is_honest_or_pessimistic():
     rng = np.random.default_rng(4)
     own = np.full(5000, 0.01**2)
@@ -65,7 +81,8 @@ def test_bad_input_is_refused():
 
 def test_noise_model_refuses_bad_values():
     for kw in ({"ray_sigma_px": 0.0}, {"ray_sigma_px": math.inf}, {"stereo_body_depth_m": -0.01},
-               {"stereo_body_lateral_m": True}, {"stereo_body_depth_m": "0.01"}):
+               {"stereo_body_lateral_m": True}, {"stereo_body_depth_m": "0.01"}, {"legs_disparity_px": -0.1},
+               {"legs_column_px": math.nan}):
         with pytest.raises(ValueError, match="NoiseModel"):
             tmf.NoiseModel(**kw)
 
@@ -88,8 +105,12 @@ def test_committed_noise_model_is_the_calibration():
     assert fit["ray_sigma_px"] == pytest.approx(committed.ray_sigma_px, abs=0.005)
     assert fit["stereo_body_depth_m"] == pytest.approx(committed.stereo_body_depth_m, abs=5e-5)
     assert fit["stereo_body_lateral_m"] == pytest.approx(committed.stereo_body_lateral_m, abs=5e-5)
-    assert out["mean_nees_fit"]["stereo"] == pytest.approx(2.0, abs=1e-3)
+    assert fit["legs_disparity_px"] == pytest.approx(committed.legs_disparity_px, abs=5e-4)
+    assert fit["legs_column_px"] == pytest.approx(committed.legs_column_px, abs=5e-4)
+    for name in ("stereo_features", "stereo_legs"):
+        assert out["mean_nees_fit"][name] == pytest.approx(2.0, abs=1e-3)
+        assert out["mean_nees_current"][name] == pytest.approx(2.0, rel=0.02)
     assert out["mean_nees_fit"]["od_fusion"] == pytest.approx(2.0, abs=1e-6)
-    assert out["mean_nees_current"]["stereo"] == pytest.approx(2.0, rel=0.02)
     assert out["n_ticks"] > 800 and all(r["n"] > 100 for r in out["ranges"].values())
+    assert out["n_legs_ticks"] > 0.9 * out["n_ticks"]  # the person stands: the stereo pair sees both legs
     assert "ray_sigma_px" in format_calibration(out)

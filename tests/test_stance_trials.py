@@ -54,13 +54,13 @@ def test_trial_scenarios_are_deterministic_and_distinct():
 
 
 def _fake(k: int, s: float, o: float, a: float, m: float, occ=(30.0, 8.0, 6.0, 12.0)) -> dict:
-    rng = {"n": 10, "stereo_mm": s, "od_fusion_mm": o, "average_mm": a, "map_mm": m}
-    empty = {"n": 0, "stereo_mm": None, "od_fusion_mm": None, "average_mm": None, "map_mm": None}
+    rng = {"n": 10, "stereo_features_mm": 4.0 * s, "stereo_mm": s, "od_fusion_mm": o, "average_mm": a, "map_mm": m}
+    empty = {"n": 0, **{f"{name}_mm": None for name in ("stereo_features", "stereo", "od_fusion", "average", "map")}}
     return {
         "trial": k, "seed": 32 + k, "pause_turn_deg": [0.0],
         "ranges": {"close": dict(rng), "medium": dict(rng), "long": empty},
-        "occlusion": {"n": 5, "stereo_mm": occ[0], "od_fusion_mm": occ[1], "weighted_mm": occ[2],
-                      "weighted_eq6_mm": occ[3]},
+        "occlusion": {"n": 5, "stereo_features_mm": occ[0] + 1.0, "stereo_mm": occ[0], "od_fusion_mm": occ[1],
+                      "weighted_mm": occ[2], "weighted_eq6_mm": occ[3]},
     }
 
 
@@ -109,18 +109,22 @@ def test_first_trial_draws_fresh_stances():
 
 
 @pytest.mark.slow
-def test_map_beats_both_sensors_at_medium_and_long_range_over_stances():
-    """Over eight drawn stances (the static ranges only), MAP's mean distance error is below both single sensors'
-    at medium and long range (measured: 4.3 against stereo 11.5 / O-D 5.3 mm, and 4.2 against 20.5 / 8.0). Close
-    range is not claimed: 5.1 against 21.9 / 6.1 mm on these eight, but 6.5 against the O-D fusion's 6.0 over 24
-    stances (a turned person leaves stereo a few features 30-100 mm off the body's centre, and a Gaussian fusion
-    inherits part of that)."""
+def test_legs_stereo_and_map_over_stances():
+    """Over eight drawn stances (the static ranges only). Stereo from the legs' midpoint is four times better than
+    the paper's median of the features at every range (measured: 1.2 / 1.6 / 3.1 mm against 21.9 / 11.5 / 20.5),
+    and better than the O-D fusion (6.1 / 5.3 / 8.0). MAP beats both sensors at long range (2.5 mm), where the two
+    are within a factor 3; at close and medium range stereo is 4-8 times better than the O-D fusion, and MAP
+    follows it to within a tenth of a millimetre (1.23 and 1.53 mm) without a margin to call (over 24 stances the
+    two are equal to 0.01 mm)."""
     out = trials.run_trials(8, max_ticks=170, progress=False)
-    assert out["goals"]["map_below_both_medium"] and out["goals"]["map_below_both_long"]
-    for name in ("medium", "long"):
+    assert out["goals"]["map_below_both_long"]
+    long = out["ranges"]["long"]
+    assert long["map_wins"] >= 3 and long["map_mm"] < 0.9 * long["stereo_mm"]
+    for name in ("close", "medium", "long"):
         e = out["ranges"][name]
-        assert e["n_trials"] == 8 and e["map_wins"] >= 5
-        assert e["map_mm"] < e["average_mm"]
+        assert e["n_trials"] >= 7
+        assert e["stereo_mm"] < 0.25 * e["stereo_features_mm"] and e["stereo_mm"] < e["od_fusion_mm"]
+        assert e["map_mm"] < e["od_fusion_mm"] and abs(e["map_mm"] - e["stereo_mm"]) < 0.1 * e["od_fusion_mm"]
 
 
 def test_plot_shows_every_panel(tmp_path):
@@ -128,7 +132,7 @@ def test_plot_shows_every_panel(tmp_path):
 
     out = trials.summarise_trials([_fake(0, 4.0, 2.0, 3.0, 1.0), _fake(1, 20.0, 6.0, 4.0, 3.0)], 15.0)
     img = draw_trials(out)
-    assert img.ndim == 3 and img.shape[1] == 4 * 300 and img.shape[0] > 360
+    assert img.ndim == 3 and img.shape[1] == 4 * 340 and img.shape[0] > 360
     assert (img < 250).mean() > 0.02  # drawn, not blank
     write_trials_plot(out, str(tmp_path / "t.png"))
     assert (tmp_path / "t.png").stat().st_size > 1000

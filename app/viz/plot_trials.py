@@ -12,13 +12,14 @@ import numpy as np
 from app.viz.plot_run import AA, COLOURS, _text, title_panel
 
 METHOD_COLOURS = {  # BGR
-    "stereo": (200, 90, 30), "od_fusion": (40, 150, 40), "average": (150, 150, 150), "map": (0, 120, 240),
+    "stereo_features": (170, 150, 110), "stereo": (200, 90, 30),
+    "od_fusion": (40, 150, 40), "average": (150, 150, 150), "map": (0, 120, 240),
     "weighted": (190, 40, 190), "weighted_eq6": (150, 110, 150),
 }
-LABELS = {"stereo": "stereo", "od_fusion": "O-D fusion", "average": "average", "map": "MAP", "weighted": "weighted",
-          "weighted_eq6": "eq. 6 only"}
-TICKS_MM = (0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500)
-PANEL_W, PANEL_H, TOP, BOTTOM, LEFT = 300, 360, 40, 56, 52
+LABELS = {"stereo_features": "paper", "stereo": "stereo", "od_fusion": "O-D", "average": "avg.", "map": "MAP",
+          "weighted": "weighted", "weighted_eq6": "eq. 6"}
+TICKS_MM = (0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500)
+PANEL_W, PANEL_H, TOP, BOTTOM, LEFT = 340, 360, 40, 56, 52
 
 
 def _panel(title: str, methods: tuple[str, ...], per_trial: list[dict[str, Any]], summary: dict[str, Any],
@@ -50,7 +51,8 @@ def _panel(title: str, methods: tuple[str, ...], per_trial: list[dict[str, Any]]
         if mean is not None and ci is not None:
             cv2.line(img, (cx, y_of(ci[0])), (cx, y_of(ci[1])), colour, 2, AA)
             cv2.line(img, (cx - int(step * 0.35), y_of(mean)), (cx + int(step * 0.35), y_of(mean)), colour, 3, AA)
-            _text(img, f"{mean:.1f}", (cx, y1 + 36), 0.42, colour, thickness=2 if m in ("map", "weighted") else 1,
+            label = f"{mean:.2f}" if mean < 10.0 else f"{mean:.1f}"
+            _text(img, label, (cx, y1 + 36), 0.42, colour, thickness=2 if m in ("map", "weighted") else 1,
                   anchor="centre")
         _text(img, LABELS[m], (cx, y1 + 18), 0.4, colour, anchor="centre")
     _text(img, "mm", (8, y0 - 8), 0.4)
@@ -68,9 +70,9 @@ def draw_trials(out: dict[str, Any]) -> np.ndarray:
     hi_mm = min([t for t in TICKS_MM if t >= hi], default=TICKS_MM[-1])
     panels = []
     for name in ("close", "medium", "long"):
-        panels.append(_panel(f"{name} range", ("stereo", "od_fusion", "average", "map"),
+        panels.append(_panel(f"{name} range", ("stereo_features", "stereo", "od_fusion", "average", "map"),
                              [t["ranges"][name] for t in per_trial], out["ranges"][name], lo_mm, hi_mm))
-    panels.append(_panel("occlusion", ("stereo", "od_fusion", "weighted", "weighted_eq6"),
+    panels.append(_panel("occlusion", ("stereo_features", "stereo", "od_fusion", "weighted", "weighted_eq6"),
                          [t["occlusion"] for t in per_trial],
                          out["occlusion"], lo_mm, hi_mm))
     body = np.hstack(panels)
@@ -78,8 +80,10 @@ def draw_trials(out: dict[str, Any]) -> np.ndarray:
     title = (f"TMF over {tr['n']} drawn stances (turn ~ N(0, {tr['stance_sd_deg']:g} deg)): |distance error| per "
              "trial (circles), mean over trials (bar) and 95 % interval")
     goals = "goals on the means: " + ", ".join(f"{k}={'met' if v else 'MISSED'}" for k, v in out["goals"].items())
-    foot = np.full((28, body.shape[1], 3), COLOURS["background"], np.uint8)
+    foot = np.full((48, body.shape[1], 3), COLOURS["background"], np.uint8)
     _text(foot, goals, (LEFT, 19), 0.45)
+    _text(foot, "paper: stereo from the paper's matched features (their median); stereo: the midpoint of the legs' "
+          "axes (the features where two legs are not seen); O-D: O-D + perspective fusion", (LEFT, 40), 0.42)
     return np.vstack([title_panel(title, body.shape[1]), body, foot])
 
 

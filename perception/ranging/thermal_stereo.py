@@ -18,15 +18,16 @@ from perception.ranging.depth_image import _centre_ray
 from perception.stereo_thermal import StereoConfig, locate_person
 
 DISPARITY_SIGMA_PX = 0.5  # matched-feature disparity noise, for the range's standard deviation
+LEGS_DISPARITY_SIGMA_PX = 0.25  # the legs' midpoint's (app.experiment_tmf.NoiseModel.legs_disparity_px, rounded)
 
 
 class ThermalStereoRanging:
     def __init__(self, right_camera: str = "ir_right", pixel_sigma_px: float = 2.0,
-                 cameras: dict[str, CameraInfo] | None = None) -> None:
+                 cameras: dict[str, CameraInfo] | None = None, stereo_centre: str = "features") -> None:
         self.right_camera = right_camera
         self.pixel_sigma_px = float(pixel_sigma_px)
         self.cameras = cameras or {}
-        self.config = StereoConfig()
+        self.config = StereoConfig(centre=stereo_centre)  # "legs": the legs' midpoint (perception.stereo_legs)
 
     def _baseline(self, left: CameraInfo) -> float:
         right = self.cameras.get(self.right_camera)
@@ -47,8 +48,11 @@ class ThermalStereoRanging:
             return RangeMeasurement(None, None, ray)
         z = float(res.depth_m)
         n = max(res.n_inliers, 1)
-        # disparity noise through eq. 3 (sigma_z = z^2 sigma_d / (f B)) and the features' own spread
-        std = math.hypot(z * z / (camera.fx * b) * DISPARITY_SIGMA_PX, (res.depth_spread_m or 0.0) / math.sqrt(n))
+        if res.centre_method == "legs":  # the legs' edges' disparity noise (calibrated in experiment tmf) alone
+            std = z * z / (camera.fx * b) * LEGS_DISPARITY_SIGMA_PX
+        else:  # disparity noise through eq. 3 (sigma_z = z^2 sigma_d / (f B)) and the features' own spread
+            std = math.hypot(z * z / (camera.fx * b) * DISPARITY_SIGMA_PX,
+                             (res.depth_spread_m or 0.0) / math.sqrt(n))
         sample = DepthSample(depth_m=z, std_m=max(std, 0.005), n_valid=res.n_inliers, valid_fraction=1.0)
         # no surface offset: the matched features lie on the warm silhouette's edges, whose depth is the body
         # centre's (measured on tmf_two_robots: +0.12 m bias with the offset, under 0.03 m without)

@@ -1,0 +1,166 @@
+"""The legs' silhouette triangulation, against pairs rendered analytically from two known vertical cylinders and
+against the simulator's person (whose legs' midpoint is the actor's position)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from perception.frames import CameraInfo
+from perception.stereo_legs import fit_legs
+from perception.stereo_thermal import StereoConfig, locate_person
+
+FX, CX, W, H, B = 686.0, 319.5, 640, 480, 0.2
+WARM, COLD = 180.0, 60.0
+SUB = 16  # sub-samples per pixel column: the silhouette edges are anti-aliased, as in a real (or the simulated) image
+
+
+def _render(legs: list[tuple[float, float, float]], cam_x: float, noise_seed: int | None = 0) -> np.ndarray:
+    """A level pinhole camera at (cam_x, 0) looking along +z: each column warm where its ray meets a cylinder
+    (x, z, radius), for every row; the coverage of each pixel column is its sub-samples' mean."""
+    u = (np.arange(W * SUB) + 0.5) / SUB - 0.5  # sub-sample centres, pixel centres at integers
+    d = np.stack([(u - CX) / FX, np.ones_like(u)], axis=1)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    hit = np.zeros(len(u), bool)
+    for x, z, r in legs:
+        c = np.array([x - cam_x, z])
+        t = d @ c
+        hit |= (t > 0) & (np.linalg.norm(c[None, :] - t[:, None] * d, axis=1) < r)
+    cover = hit.reshape(W, SUB).mean(axis=1)
+    row = COLD + (WARM - COLD) * cover
+    img = np.repeat(row[None, :], H, axis=0)
+    if noise_seed is not None:
+        img = img + np.random.default_rng(noise_seed).normal(0.0, 1.0, img.shape)
+    return np.clip(np.round(img), 0, 255).astype(np.uint8)
+
+
+def _pair(legs, seed: int = 0):
+    return _render(legs, 0.0, seed), _render(legs, B, seed + 1)
+
+
+def _box(legs, margin_px: float = 6.0):
+    us = [CX + FX * (x + s * r) / z for x, z, r in legs for s in (-1, 1)]
+    x0 = max(min(us) - margin_px, 0.0)
+    return (x0, 40.0, min(max(us) + margin_px, W - 1.0) - x0, H - 41.0)
+
+
+@pytest.mark.parametrize("legs", [
+    [(-0.10, 1.30, 0.065), (0.10, 1.30, 0.065)],  # facing the camera at 1.3 m
+    [(-0.09, 1.72, 0.065), (0.09, 1.66, 0.065)],  # turned, at 1.7 m
+    [(-0.05, 2.95, 0.07), (0.14, 3.05, 0.06)],  # farther, unequal legs
+])
+def test_axes_and_radii_of_two_cylinders(legs):
+    left, right = _pair(legs)
+    z_hint = float(np.mean([z for _, z, _ in legs])) * 1.04  # a first range 4 % off, as the features' can be
+    fit = fit_legs(left, right, _box(legs), FX, CX, B, z_hint)
+    assert fit is not None
+    want = np.array([[x, z] for x, z, _ in legs])
+    assert np.abs(fit.axes_xz - want).max() < 2e-3 * want[:, 1].max(), fit.axes_xz
+    assert fit.radii_m == pytest.approx([r for *_, r in legs], abs=1.5e-3)
+    assert fit.centre_xz == pytest.approx(want.mean(axis=0), abs=2e-3 * want[:, 1].max())
+    assert fit.n_rows >= 8 and fit.n_right_edges == 4
+
+
+def test_close_range_left_leg_cut_by_the_right_image_border():
+    # at 0.76 m the disparity is ~180 px: the right camera loses the left leg's outer edge past its image border,
+    # and the remaining right edge alone fixes that leg's range
+    legs = [(-0.094, 0.727, 0.065), (0.093, 0.799, 0.065)]
+    left, right = _pair(legs)
+    fit = fit_legs(left, right, _box(legs), FX, CX, B, 0.79)
+    assert fit is not None
+    assert fit.n_right_edges == 3
+    assert np.abs(fit.axes_xz - np.array([[x, z] for x, z, _ in legs])).max() < 1.5e-3
+
+
+def test_no_two_legs_gives_none():
+    one = [(0.0, 1.3, 0.065)]  # one leg (the other hidden behind it)
+    left, right = _pair(one)
+    assert fit_legs(left, right, _box(one), FX, CX, B, 1.3) is None
+    legs = [(-0.1, 1.3, 0.065), (0.1, 1.3, 0.065)]
+    left, right = _pair(legs)
+    blank = np.full_like(right, int(COLD))  # the right camera sees nothing: no right edge pairs
+    assert fit_legs(left, blank, _box(legs), FX, CX, B, 1.3) is None
+    # a first range far off (30 %): the right edges are not where it predicts, nothing pairs
+    assert fit_legs(left, right, _box(legs), FX, CX, B, 1.3 * 1.6) is None
+
+
+@settings(max_examples=25, deadline=None)
+@given(x=st.floats(-0.4, 0.4), z=st.floats(1.0, 3.0), turn=st.floats(-0.6, 0.6))
+def test_centre_is_the_legs_midpoint_for_any_stance(x, z, turn):
+    # property: a person turned by ``turn`` rad at (x, z), legs 0.1 m either side of the centre
+    c, s = math.cos(turn), math.sin(turn)
+    legs = [(x - 0.1 * c, z - 0.1 * s, 0.065), (x + 0.1 * c, z + 0.1 * s, 0.065)]
+    left, right = _pair(legs, seed=3)
+    box = _box(legs)
+    right_cols = [CX + FX * (lx - B + sg * r) / lz for lx, lz, r in legs for sg in (-1, 1)]
+    if box[0] < 12.0 or box[0] + box[2] > W - 12.0 or min(right_cols) < 12.0:
+        return  # a leg at the border of an image: not two whole legs with room for their edges' area windows
+    fit = fit_legs(left, right, box, FX, CX, B, z)
+    assert fit is not None
+    assert fit.centre_xz == pytest.approx([x, z], abs=2e-3 * z)
+
+
+def test_locate_person_legs_centre_and_fallback():
+    info = CameraInfo(name="ir_left", width=W, height=H, fx=FX, fy=FX, cx=CX, cy=239.5, model="pinhole")
+    legs = [(-0.09, 1.72, 0.065), (0.09, 1.66, 0.065)]
+    left, right = _pair(legs)
+    # texture on the legs so that the features have corners to match (a plain cylinder has none), moved in the right
+    # image by the legs' disparity as if painted on them
+    rng = np.random.default_rng(5)
+    spots = rng.integers(0, 2, (H // 8, W // 8)).repeat(8, 0).repeat(8, 1)[:H, :W] * 25
+    shift = int(round(FX * B / 1.69))
+    for img, pattern in ((left, spots), (right, np.roll(spots, -shift, axis=1))):
+        warm = img > 120
+        img[warm] = np.clip(img[warm].astype(int) - pattern[warm], 0, 255)
+    feats = locate_person(left, right, _box(legs), info, B, StereoConfig(centre="features"))
+    res = locate_person(left, right, _box(legs), info, B, StereoConfig(centre="legs"))
+    assert res.valid and feats.valid
+    assert res.centre_method == "legs" and res.legs is not None
+    assert [res.point_cam[0], res.point_cam[2]] == pytest.approx([0.0, 1.69], abs=3e-3)
+    assert res.depth_m == pytest.approx(res.point_cam[2])
+    assert res.features_point_cam == pytest.approx(feats.point_cam)
+    assert feats.centre_method == "features" and feats.legs is None
+    # the eq. 6 counts are the features' either way
+    assert res.n_inliers == feats.n_inliers
+
+
+@pytest.mark.parametrize("kw", [{"centre": "middle"}, {"legs_tolerance": 0.5}, {"legs_tolerance": 0.0},
+                                {"legs_min_rows": 0}, {"legs_radius_m": (0.2, 0.1)}, {"legs_spacing_m": (0.0, 1.0)},
+                                {"legs_radius_m": 0.1}])
+def test_legs_config_validation(kw):
+    with pytest.raises(ValueError, match="StereoConfig"):
+        StereoConfig(**kw)
+
+
+def test_mission_config_chooses_the_stereo_centre():
+    from app.config import ConfigError, mission_config
+    from app.mission import _ranging
+
+    info = CameraInfo(name="ir_right", width=W, height=H, fx=FX, fy=FX, cx=CX, cy=239.5, model="pinhole")
+    for centre in ("features", "legs"):
+        cfg = mission_config({"ranging": {"source": "thermal_stereo", "stereo_centre": centre}})
+        assert _ranging(cfg, {"ir_right": info}).config.centre == centre
+    assert mission_config({}).ranging.stereo_centre == "features"  # the paper's, unless asked
+    with pytest.raises(ConfigError) as err:
+        mission_config({"ranging": {"stereo_centre": "hips"}})
+    assert "ranging.stereo_centre: must be 'features' or 'legs', not 'hips'" in "\n".join(err.value.problems)
+
+
+def test_flat_or_bordering_runs_never_index_outside_the_image():
+    # a warm run touching the image's left border, one a pixel from the right border, and a flat profile beside
+    # a run (equal neighbours: the crossing divides by zero): no edge there, and no error
+    img = np.full((20, 40), COLD, np.float64)
+    img[:, 0:6] = WARM
+    img[:, 37:] = WARM
+    rows = np.arange(20)
+    from perception.stereo_legs import _area_edges
+
+    for first, rising in ((0, True), (37, True), (40, False), (15, True)):
+        out = _area_edges(img, rows, np.full(20, first), 120.0, rising)
+        assert out.shape == (20,) and np.all(np.isnan(out))
+    # the right edge of the run cut by the border is whole: between pixels 5 and 6
+    assert _area_edges(img, rows, np.full(20, 6), 120.0, False) == pytest.approx(np.full(20, 5.5))
