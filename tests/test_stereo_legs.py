@@ -126,6 +126,10 @@ def test_locate_person_legs_centre_and_fallback():
     assert feats.centre_method == "features" and feats.legs is None
     # the eq. 6 counts are the features' either way
     assert res.n_inliers == feats.n_inliers
+    # an implausible fit (legs 65 mm in radius where at most 50 are allowed) is refused: the features' median stays
+    narrow = locate_person(left, right, _box(legs), info, B, StereoConfig(centre="legs", legs_radius_m=(0.02, 0.05)))
+    assert narrow.centre_method == "features" and narrow.legs is None
+    assert narrow.point_cam == pytest.approx(feats.point_cam)
 
 
 @pytest.mark.parametrize("kw", [{"centre": "middle"}, {"legs_tolerance": 0.5}, {"legs_tolerance": 0.0},
