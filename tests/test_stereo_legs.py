@@ -96,12 +96,13 @@ def test_centre_is_the_legs_midpoint_for_any_stance(x, z, turn):
     legs = [(x - 0.1 * c, z - 0.1 * s, 0.065), (x + 0.1 * c, z + 0.1 * s, 0.065)]
     left, right = _pair(legs, seed=3)
     box = _box(legs)
-    right_cols = [CX + FX * (lx - B + sg * r) / lz for lx, lz, r in legs for sg in (-1, 1)]
-    if box[0] < 12.0 or box[0] + box[2] > W - 12.0 or min(right_cols) < 12.0:
-        return  # a leg at the border of an image: not two whole legs with room for their edges' area windows
     fit = fit_legs(left, right, box, FX, CX, B, z)
-    assert fit is not None
-    assert fit.centre_xz == pytest.approx([x, z], abs=2e-3 * z)
+    cols = {cam_x: [CX + FX * (lx - cam_x + sg * r) / lz for lx, lz, r in legs for sg in (-1, 1)] for cam_x in (0.0, B)}
+    clear = all(min(c) >= 12.0 and max(c) <= W - 12.0 and c[2] - c[1] >= 10.0 for c in cols.values())
+    if clear:  # two whole legs in both images, with room for their edges' area windows: a fit
+        assert fit is not None
+    if fit is not None:  # whenever there is a fit, it is right
+        assert fit.centre_xz == pytest.approx([x, z], abs=2e-3 * z)
 
 
 def test_locate_person_legs_centre_and_fallback():
