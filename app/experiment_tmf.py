@@ -89,7 +89,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from perception.cameras import camera_from_info, mount_rotation
+from perception.cameras import camera_from_info
 from perception.detectors.registry import create_detector
 from perception.fleet_fusion import flat_ray
 from perception.fusion import MapFuser, SensorAccuracy, SensorEstimate, covariance_intersection, nees
@@ -495,18 +495,16 @@ def run_experiment(
             if res.valid:
                 stereo_ok = True
                 est["stereo"] = _world_of_body(pose_s, res.point_body)
-                parts = _stereo_parts(res, i_left, baseline)
-                g = _stereo_model_scale(res, i_left, baseline)
+                est["stereo_features"] = _world_of_body(pose_s, res.features_point_body)
+                noise_of = {m: (_stereo_parts(res, i_left, baseline, m), _stereo_model_scale(res, i_left, baseline, m))
+                            for m in {"features", res.centre_method}}
+                parts, g = noise_of[res.centre_method]
                 b = _stereo_terms(noise, res.centre_method)
                 covs["stereo"] = _stereo_cov(parts, (b[0] * g[0], b[1] * g[1]), i_left, pose_s)
-                r_lr = mount_rotation(i_left.model, i_left.yaw_rad)
-                est["stereo_features"] = _world_of_body(
-                    pose_s, r_lr @ res.features_point_cam + np.asarray(i_left.mount_m, float))
                 if keep_rows:  # calibration: per method, the error on the camera's axes, own variances, model scale
                     for method, key in (("features", "stereo_features"), (res.centre_method, "stereo")):
                         err = _view_rotation(pose_s, i_left).T @ (est[key] - true_xy)
-                        pm = _stereo_parts(res, i_left, baseline, method)
-                        gm = _stereo_model_scale(res, i_left, baseline, method)
+                        pm, gm = noise_of[method]
                         row_cal[f"stereo_{method}"] = [float(err[0]), float(err[1]), pm[0] ** 2, pm[1] ** 2, *gm]
         n_od = 0
         if d_omni is not None:

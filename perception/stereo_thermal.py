@@ -127,9 +127,14 @@ class StereoResult:
     points_right: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     point_body: np.ndarray | None = None  # (3,) robot body frame (x forward, y left, z up)
     depth_spread_m: float | None = None  # 1.4826 * MAD of the inlier depths
-    centre_method: str = "features"  # what point_cam is: "features" (their median) or "legs" (the legs' midpoint)
     legs: LegsFit | None = None  # the legs' fit, with centre="legs" when it succeeded
     features_point_cam: np.ndarray | None = None  # (3,) the features' median point, also when the legs' replaced it
+    features_point_body: np.ndarray | None = None  # (3,) the same in the body frame
+
+    @property
+    def centre_method(self) -> str:
+        """What ``point_cam`` is: "features" (their median) or "legs" (the legs' midpoint)."""
+        return "features" if self.legs is None else "legs"
 
 
 def depth_from_disparity(d_px, f_px: float, baseline_m: float) -> np.ndarray:
@@ -325,11 +330,12 @@ def locate_person(left, right, box: Box, info_left: CameraInfo, baseline_m: floa
         x, z = (float(c) for c in legs.centre_xz)
         p_cam = np.array([x, (legs.row_px - info_left.cy) * z / info_left.fy, z])
         depth = z
-    p_body = mount_rotation(info_left.model, info_left.yaw_rad) @ p_cam + np.asarray(info_left.mount_m, float)
+    r_body = mount_rotation(info_left.model, info_left.yaw_rad)
+    t_body = np.asarray(info_left.mount_m, float)
     return StereoResult(point_cam=p_cam, depth_m=depth, n_features=n_features, n_matched=n_matched, disparities=d,
                         valid=True, reason="ok", n_inliers=n_inl, inliers=inl, points_left=pl_a, points_right=pr_a,
-                        point_body=p_body, depth_spread_m=spread, centre_method="features" if legs is None else "legs",
-                        legs=legs, features_point_cam=p_features)
+                        point_body=r_body @ p_cam + t_body, depth_spread_m=spread, legs=legs,
+                        features_point_cam=p_features, features_point_body=r_body @ p_features + t_body)
 
 
 def _legs(left, right, box, info_left: CameraInfo, baseline_m: float, depth_hint: float,

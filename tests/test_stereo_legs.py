@@ -124,6 +124,7 @@ def test_locate_person_legs_centre_and_fallback():
     assert [res.point_cam[0], res.point_cam[2]] == pytest.approx([0.0, 1.69], abs=3e-3)
     assert res.depth_m == pytest.approx(res.point_cam[2])
     assert res.features_point_cam == pytest.approx(feats.point_cam)
+    assert res.features_point_body == pytest.approx(feats.point_body)
     assert feats.centre_method == "features" and feats.legs is None
     # the eq. 6 counts are the features' either way
     assert res.n_inliers == feats.n_inliers
