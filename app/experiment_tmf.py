@@ -92,6 +92,7 @@ import numpy as np
 from perception.cameras import camera_from_info
 from perception.detectors.registry import create_detector
 from perception.fleet_fusion import flat_ray
+from perception.frames import box_pixels
 from perception.fusion import MapFuser, SensorAccuracy, SensorEstimate, covariance_intersection, nees
 from perception.reliability import ReliabilityWeights
 from perception.stereo_thermal import StereoConfig, locate_person
@@ -208,9 +209,7 @@ def _centre(box) -> tuple[float, float]:
 def _otsu_in_box(image, box) -> tuple[np.ndarray, int, int] | None:
     """The warm (Otsu) mask of the part of ``box`` inside the image, with its top-left pixel; None when that
     part is under 3 pixels wide or high."""
-    h, w = image.shape[:2]
-    x0, y0 = max(int(math.floor(box[0])), 0), max(int(math.floor(box[1])), 0)
-    x1, y1 = min(int(math.ceil(box[0] + box[2])), w), min(int(math.ceil(box[1] + box[3])), h)
+    x0, y0, x1, y1 = box_pixels(box, image.shape[1], image.shape[0])
     if x1 - x0 < 3 or y1 - y0 < 3:
         return None
     _, hot = cv2.threshold(image[y0:y1, x0:x1], 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)

@@ -14,6 +14,14 @@ import numpy as np
 Box = tuple[float, float, float, float]  # x, y, w, h in pixels (top-left corner, size)
 
 
+def box_pixels(box, width: int, height: int) -> tuple[int, int, int, int]:
+    """The whole pixels ``[x0, x1) x [y0, y1)`` that ``box`` covers inside a ``width`` x ``height`` image (empty or
+    negative spans where it lies outside)."""
+    x, y, w, h = (float(v) for v in box)
+    return (max(int(np.floor(x)), 0), max(int(np.floor(y)), 0),
+            min(int(np.ceil(x + w)), width), min(int(np.ceil(y + h)), height))
+
+
 @dataclass(frozen=True)
 class Odometry:
     """Dead-reckoned pose from wheel encoders (Luo eq. 2) and the body velocity behind it."""

@@ -31,6 +31,8 @@ import cv2
 import numpy as np
 from scipy import optimize
 
+from perception.frames import box_pixels
+
 MAD_TO_SIGMA = 1.4826
 AREA_HALF_PX = 3  # an edge's area window: the crossing +-3 pixels (the blur of the edge must fit in it)
 AREA_LEVEL_PX = 3  # the cold level: the median of 3 pixels beyond the window
@@ -120,10 +122,8 @@ def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float
     Inputs are checked by the caller (:func:`perception.stereo_thermal.locate_person`): grey uint8 images of one
     size, a finite box, positive ``fx``, ``baseline_m`` and ``range_hint_m``.
     """
-    h, w = left.shape
-    bx, by, bw, bh = box
-    x0, y0 = max(int(math.floor(bx)), 0), max(int(math.floor(by)), 0)
-    x1, y1 = min(int(math.ceil(bx + bw)), w), min(int(math.ceil(by + bh)), h)
+    w = left.shape[1]
+    x0, y0, x1, y1 = box_pixels(box, w, left.shape[0])
     if x1 - x0 < 3 or y1 - y0 < 3:
         return None
     t_otsu, _ = cv2.threshold(left[y0:y1, x0:x1], 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)

@@ -36,7 +36,7 @@ import cv2
 import numpy as np
 
 from perception.cameras import mount_rotation
-from perception.frames import Box, CameraInfo
+from perception.frames import Box, CameraInfo, box_pixels
 from perception.stereo_legs import LegsFit, fit_legs
 
 MAD_TO_SIGMA = 1.4826
@@ -269,9 +269,7 @@ def locate_person(left, right, box: Box, info_left: CameraInfo, baseline_m: floa
                          f"{info_left.width}x{info_left.height}")
     bx, by, bw, bh = _check_box(box)
 
-    h, w = left.shape
-    x0, y0 = max(int(math.floor(bx)), 0), max(int(math.floor(by)), 0)
-    x1, y1 = min(int(math.ceil(bx + bw)), w), min(int(math.ceil(by + bh)), h)
+    x0, y0, x1, y1 = box_pixels((bx, by, bw, bh), left.shape[1], left.shape[0])
     if x1 - x0 < 3 or y1 - y0 < 3:
         return _result(0, "box does not overlap the image")
 

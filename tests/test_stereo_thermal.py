@@ -187,3 +187,13 @@ def test_fewer_features_with_stricter_config(frames):
     assert few.n_features <= 10
     strict = locate_person(*args, StereoConfig(min_matches=500))
     assert not strict.valid and "min_matches" in strict.reason and strict.n_matched > 0
+
+
+def test_box_pixels_clips_to_the_image():
+    from perception.frames import box_pixels
+
+    assert box_pixels((10.4, 20.6, 5.2, 3.0), 640, 480) == (10, 20, 16, 24)
+    assert box_pixels((-5.0, -2.5, 20.0, 10.0), 640, 480) == (0, 0, 15, 8)
+    assert box_pixels((630.0, 470.0, 50.0, 50.0), 640, 480) == (630, 470, 640, 480)
+    x0, _, x1, _ = box_pixels((700.0, 0.0, 10.0, 10.0), 640, 480)
+    assert x1 - x0 <= 0  # off the image: an empty span
