@@ -12,16 +12,18 @@ on ``ir_left``, ``ir_right`` and the ring image:
 
 1. **stereo IR**: :func:`perception.stereo_thermal.locate_person` on the ``ir_left`` detection box, with
    ``centre="legs"`` (``STEREO_CENTRE``): the midpoint of the two legs' axes, triangulated from their silhouettes
-   (:mod:`perception.stereo_legs`), where the box shows both legs (every static-range tick here), else the
-   paper's median of the matched features; the features' own figure is reported too (``stereo_features``, "paper
-   stereo"). The features sit on whichever body part shows corners: a turned person at 0.76 m leaves them all on
-   the far leg's edge, 32 mm behind the body's centre, where the legs' midpoint is 0.7 mm off;
+   (:mod:`perception.stereo_legs`), where the box shows both legs (every static-range tick here; also where too
+   few features match for the paper's median, their disparities hinting the legs' range), else the paper's median
+   of the matched features; the features' own figure is reported too (``stereo_features``, "paper stereo"). The
+   features sit on whichever body part shows corners: a turned person at 0.76 m leaves them all on the far leg's
+   edge, 32 mm behind the body's centre;
 2. **O-D + perspective fusion**: the O-D ray through the person's centre in the ring-image box and the
-   ``ir_left`` ray through the person's centre in its box (see :func:`person_centre`: in ``ir_left`` the centre
-   of the warm, Otsu pixels; in the ring image the middle of the legs' azimuths, :func:`_ring_centre`. The
-   ring box's own centre is up to ~4 degrees off the person's azimuth, 100 mm at 1.5 m, and the warm pixels'
-   median azimuth 0.6 degrees, 16-20 mm of O-D fusion error; ``CENTRE_METHOD = "box"`` restores the plain box
-   centres),
+   ``ir_left`` ray through the person's centre in its box (``ir_left``: the legs' midpoint from the left image
+   alone, :func:`perception.stereo_legs.centre_bearing`, where stereo found the legs, ``LEFT_CENTRE``; else the
+   centre of the warm, Otsu pixels. Ring image: the midpoint of two legs fitted to it below the horizon,
+   :func:`ring_centre` and :mod:`perception.omni_legs`, ``RING_CENTRE``; the middle of the legs' azimuths was
+   0.2-0.3 degrees off, 5-7 mm of O-D fusion error, the ring box's own centre up to ~4 degrees and the warm
+   pixels' median azimuth 0.6 degrees; ``CENTRE_METHOD = "box"`` restores the plain box centres),
    both by :func:`perception.triangulation.pixel_ray`, intersected by
    :func:`perception.triangulation.triangulate`. The paper's distance is planar, and the
    two box centres are not the same body point (the left box is cut by the image top at close range,
@@ -33,21 +35,24 @@ on ``ir_left``, ``ir_right`` and the ring image:
    off by default, its error is correlated with the O-D fusion's). Each source's own covariance is a first-order
    propagation of its measurement noise (``_stereo_cov``: for the legs, their edges' disparity and column noise; for
    the features, disparity noise and the inlier depths' spread in depth, the feature columns' spread laterally, both
-   whole, plus the body-point offset; ``_ray_cov``: the person-centre pixel noise on both image axes of both
-   pixels), with the noise model's parameters (:class:`NoiseModel`) calibrated against the truth on stances the
-   evaluation never uses (``--calibrate``, :mod:`app.experiment_tmf_calibrate`; mean NEES 2 there). MAP then weighs
-   each source's likelihood by its eq. 6 reliability weight (``MAP_RELIABILITY``: the covariance divided by the
-   weight), so a sensor that sees few features of the person now counts for less: the paper's MAP "according to the
-   reliability of the sensors". Nothing learnt online scales the covariances (``blend=0``, no ``CovarianceScale``):
-   with two sources no learner can tell which one is wrong (see ``MAP_BLEND``). Two things made the close-range MAP
-   lose before: the equal split, and ``_ray_cov`` perturbing only u, which for the ring camera (person left or right
-   of the image centre) is the radial direction, so the O-D fusion claimed 6 mm where its error is 20 mm.
+   whole, plus the body-point offset; ``_ray_cov_of``: each ray pixel's person-centre noise on both image axes, plus
+   the ring centre's own spread where the farther leg hides), with the noise model's parameters
+   (:class:`NoiseModel`) calibrated against the truth on stances the evaluation never uses (``--calibrate``,
+   :mod:`app.experiment_tmf_calibrate`; mean NEES 2 there). MAP then weighs each source's likelihood by its eq. 6
+   reliability weight (``MAP_RELIABILITY``: the covariance divided by the weight) where stereo is the features'
+   median (``LEGS_RELIABILITY``), so a sensor that sees few features of the person now counts for less: the paper's
+   MAP "according to the reliability of the sensors". Nothing learnt online scales the covariances (``blend=0``, no
+   ``CovarianceScale``): with two sources no learner can tell which one is wrong (see ``MAP_BLEND``). Two things
+   made the close-range MAP lose before: the equal split, and the ray covariance perturbing only u, which for the
+   ring camera (person left or right of the image centre) is the radial direction, so the O-D fusion claimed 6 mm
+   where its error was 20 mm.
 
-   At close and medium range the legs' stereo (0.1 and 1.2 mm) is far better than the O-D fusion (8.4 and
-   1.5 mm, the same side in depth; the O-D bias is perspective: the legs' silhouette in the ring image, the least
-   deep part of the body, is still 0.3 degrees off the person's bearing from the ring camera; the whole
-   silhouette's middle was 0.6 degrees off, -19.7 mm), and MAP follows it (0.2 and 1.2 mm): no convex blend of two
-   errors of one sign beats the better one. At long range the two err on opposite sides and MAP beats both.
+   The scenario's thermal cameras integrate light over each pixel column (``column_supersample = 4``), so both
+   estimators resolve edges within a pixel: in the scenario as written stereo is 0.07 / 0.37 / 1.18 mm off at
+   close / medium / long range and the O-D fusion 0.18 / 5.6 / 1.03 mm (at medium range the farther leg hides
+   from the ring camera). MAP beats both at medium and long range (0.17 and 0.62 mm); at close range the two err
+   on the same side in depth and MAP (0.10 mm) stays between them: no convex blend of two errors of one sign beats
+   the better one.
 
    One run is one stance: every estimator measures a body point, not the body's centre, so its error is
    mostly a fixed offset that the stance sets, and the signs of two offsets decide whether MAP wins.
@@ -89,12 +94,14 @@ from typing import Any
 import cv2
 import numpy as np
 
-from perception.cameras import camera_from_info
+from perception.cameras import camera_from_info, project_world
 from perception.detectors.registry import create_detector
 from perception.fleet_fusion import flat_ray
 from perception.frames import box_pixels
 from perception.fusion import MapFuser, SensorAccuracy, SensorEstimate, covariance_intersection, nees
+from perception.omni_legs import fit_ring_legs
 from perception.reliability import ReliabilityWeights
+from perception.stereo_legs import centre_bearing
 from perception.stereo_thermal import StereoConfig, locate_person
 from perception.triangulation import pixel_ray, triangulate
 
@@ -109,12 +116,16 @@ MIN_SCORE = 0.5  # detections below this are ignored (the ring image shows the o
 STEREO_DISPARITY_SIGMA_PX = 0.5
 STEREO_LATERAL_FLOOR_PX = 2.0  # least column noise of the stereo position (the features' column spread adds to it)
 RELIABILITY_WINDOW = 15
+COV_FLOOR_M2 = 1e-10  # keeps the covariances invertible (0.01 mm: the errors here are 0.1-1 mm, not more)
 CENTRE_METHOD = "warm"  # "warm": heat-signature centre in the detection box; "box": the box centre
+RING_CENTRE = "cylinders"  # ring image: "cylinders", the legs' midpoint from two fitted cylinders; "legs_range"
+LEFT_CENTRE = "legs"  # ir_left's ray: "legs", through the legs' midpoint where stereo fitted them; "warm"
 # MAP may also fuse the O-D ray x ir_right ray when ir_right detects the person (--od-right). Off by default: it
 # shares the O-D ray with the O-D fusion, so its error is correlated with it, while MapFuser assumes independent
 # sensors. With it the two O-D triangulations are first merged by covariance intersection (consistent for any
-# correlation), then MAP-fused with stereo. Full run with it: MAP close 0.14, medium 0.95, long 1.8 mm (without:
-# 0.16 / 1.22 / 1.7); over 24 drawn stances medium 1.78 mm against 1.85 without, but close 1.12 against 0.83.
+# correlation), then MAP-fused with stereo. Its ir_right ray goes through the warm pixels' centre (only ir_left's
+# through the legs' midpoint), so the full run with it gives MAP close 4.3, medium 3.0, long 0.78 mm (without: 0.10 /
+# 0.17 / 0.62).
 USE_OD_RIGHT = False
 OD_PAIR_CI = True
 # MapFuser blend 0 and no CovarianceScale: with two sources, neither learner can tell which one is wrong. The
@@ -138,27 +149,31 @@ class NoiseModel:
     never uses (``experiment tmf --calibrate``: trials 1000-1007), as a lab would with motion capture; the fusion
     itself never sees the truth.
 
-    ``ray_sigma_px``: the person-centre noise of the ray estimates, on each image axis of both cameras.
+    ``ray_sigma_px``: the person-centre noise of the perspective (``ir_left``) ray's pixel, on each image axis.
+    ``ring_sigma_px``: the same for the ring image's pixel (its bearing runs along the circle; where the farther leg
+    hides, :func:`ring_centre`'s own spread adds to it).
     ``stereo_body_depth_m`` / ``stereo_body_lateral_m``: the spread of the offset between the stereo features'
     median and the body's centre, along and across the line of sight (see :func:`_stereo_cov`).
     ``legs_disparity_px`` / ``legs_column_px``: the legs' midpoint's disparity and column noise (the silhouette edges'
     sub-pixel error: thresholding, rendering), which eq. 3 turns into ``z^2 / (f B)`` and ``z / f`` metres.
     """
 
-    ray_sigma_px: float = 1.812
-    stereo_body_depth_m: float = 0.0083
-    stereo_body_lateral_m: float = 0.0195
-    legs_disparity_px: float = 0.244
-    legs_column_px: float = 0.201
+    ray_sigma_px: float = 0.077
+    ring_sigma_px: float = 0.065
+    stereo_body_depth_m: float = 0.0085
+    stereo_body_lateral_m: float = 0.0134
+    legs_disparity_px: float = 0.060
+    legs_column_px: float = 0.049
 
     def __post_init__(self) -> None:
-        for name in ("ray_sigma_px", "stereo_body_depth_m", "stereo_body_lateral_m", "legs_disparity_px",
-                     "legs_column_px"):
+        for name in ("ray_sigma_px", "ring_sigma_px", "stereo_body_depth_m", "stereo_body_lateral_m",
+                     "legs_disparity_px", "legs_column_px"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ValueError(f"NoiseModel.{name} must be a finite number >= 0, got {v!r}")
-        if self.ray_sigma_px <= 0:
-            raise ValueError(f"NoiseModel.ray_sigma_px must be > 0, got {self.ray_sigma_px}")
+        for name in ("ray_sigma_px", "ring_sigma_px"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"NoiseModel.{name} must be > 0, got {getattr(self, name)}")
 
 
 # MAP weighs each source's likelihood by its eq. 6 reliability weight (its covariance divided by the weight): a
@@ -166,6 +181,10 @@ class NoiseModel:
 # under occlusion) counts for less than its covariance alone says.
 MAP_RELIABILITY = True
 MIN_RELIABILITY = 1e-3  # a weight of 0 would make the covariance infinite
+# The eq. 6 weights count features, so they power the likelihoods only where stereo is the features' median; the
+# legs' midpoint does not rest on them (at 0.76 m a person shows the stereo pair five corners or fewer, and their
+# weight made MAP follow the O-D fusion, four times worse there). True powers the legs' stereo too.
+LEGS_RELIABILITY = False
 
 # Paper numbers, copied from the text of 000_47c1b75c9cf496a4.txt.
 PAPER: dict[str, Any] = {
@@ -233,11 +252,21 @@ def person_centre(image, box, info) -> tuple[float, float]:
 
     Perspective image: the centroid of the warm pixels. Ring (omni) image: see :func:`_ring_centre`.
     """
+    return ring_centre(image, box, info)[:2] if info.model == "omni" else _perspective_centre(image, box)
+
+
+def ring_centre(image, box, info) -> tuple[float, float, float]:
+    """:func:`person_centre` in the ring image, with the extra bearing spread (radians) of its centre: where the
+    farther leg hides behind the nearer one (:attr:`perception.omni_legs.RingLegsFit.centre_sd_rad`), else 0."""
+    if CENTRE_METHOD == "box":
+        return (*_centre(box), 0.0)
+    c = _ring_centre(image, box, info)
+    return (*_centre(box), 0.0) if c is None else c
+
+
+def _perspective_centre(image, box) -> tuple[float, float]:
     if CENTRE_METHOD == "box":
         return _centre(box)
-    if info.model == "omni":
-        c = _ring_centre(image, box, info)
-        return _centre(box) if c is None else c
     px = _warm_pixels(image, box)
     if px is None:
         return _centre(box)
@@ -245,8 +274,8 @@ def person_centre(image, box, info) -> tuple[float, float]:
     return float(xs.mean()), float(ys.mean())
 
 
-def _ring_centre(image, box, info) -> tuple[float, float] | None:
-    """The bearing of a person's vertical axis in the ring image: the middle of the legs' azimuth range.
+def _ring_centre(image, box, info) -> tuple[float, float, float] | None:
+    """The bearing of a person's vertical axis in the ring image: the legs' midpoint (x, y and its own spread).
 
     The axis-aligned box's centre is off the person's azimuth (the person is a radial wedge: up to ~4 degrees
     here), and so, less, is the warm pixels' median azimuth: it is the angular middle of the silhouette, and a
@@ -259,7 +288,11 @@ def _ring_centre(image, box, info) -> tuple[float, float] | None:
     pixels below the camera's horizon (a level ray: below the camera's height) reached from the horizon inwards
     without a break, per azimuth within the azimuth range of the warm part above the horizon; the azimuths whose
     unbroken run is at least half the longest are the legs. That leaves out warm things below or beside the
-    person (a robot's wheels, a radiator) that the Otsu mask joins to the legs.
+    person (a robot's wheels, a radiator) that the Otsu mask joins to the legs. With ``RING_CENTRE = "cylinders"``
+    (the default) two vertical cylinders are then fitted to the ring image over that azimuth range
+    (:func:`perception.omni_legs.fit_ring_legs`: the feet's depressions give each leg's range, so the nearer leg's
+    larger angle no longer biases the middle) and the bearing is their axes' midpoint; ``"legs_range"`` keeps the
+    middle of the range. The third value returned is the fit's own bearing spread where the farther leg hides.
     Falls back to the warm pixels' median azimuth when there is no part above or below the horizon. The radius
     is the warm pixels' median radius, as before (the planar experiment uses only the azimuth).
     """
@@ -280,6 +313,7 @@ def _ring_centre(image, box, info) -> tuple[float, float] | None:
     ref = math.atan2(float(dy.mean()), float(dx.mean()))
     rel = np.angle(np.exp(1j * (np.arctan2(dy, dx) - ref)))  # azimuths about ref, no wrap-around
     azimuth = ref + float(np.median(rel))  # the fallback
+    spread = 0.0
     # the horizon: the image radius of a level ray (the omni optical z axis is the vertical mirror axis)
     uv, _ = camera_from_info(info).project(np.array([[1.0, 0.0, 0.0]]))
     r_h = float(np.hypot(uv[0, 0] - info.cx, uv[0, 1] - info.cy))
@@ -297,7 +331,11 @@ def _ring_centre(image, box, info) -> tuple[float, float] | None:
         if run.max() >= 3:
             legs = az[run >= 0.5 * run.max()]
             azimuth = 0.5 * (float(legs.min()) + float(legs.max()))
-    return info.cx + r_med * math.cos(azimuth), info.cy + r_med * math.sin(azimuth)
+            if RING_CENTRE == "cylinders":
+                fit = fit_ring_legs(image, info, (float(legs.min()), float(legs.max())))
+                if fit is not None:
+                    azimuth, spread = fit.centre_azimuth_rad, fit.centre_sd_rad
+    return info.cx + r_med * math.cos(azimuth), info.cy + r_med * math.sin(azimuth), spread
 
 
 def _intersect(u1, v1, info1, pose1, u2, v2, info2, pose2) -> np.ndarray | None:
@@ -312,21 +350,44 @@ def _intersect(u1, v1, info1, pose1, u2, v2, info2, pose2) -> np.ndarray | None:
     return None if not tri.valid else np.asarray(tri.point[:2], float)
 
 
-def _ray_cov(u1, v1, info1, pose1, u2, v2, info2, pose2, xy, sigma_px: float) -> np.ndarray | None:
-    """First-order covariance of the planar intersection for ``sigma_px`` of noise on u and on v of both pixels.
+def _ray_jacobians(u1, v1, info1, pose1, u2, v2, info2, pose2, xy,
+                   bearing_sd1_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray] | None:
+    """The planar intersection's first-order response (2, 4) to one pixel on u and on v of both pixels, and (2,) to
+    ``bearing_sd1_rad`` of bearing spread of the first (ring) pixel, along the circle about the image centre.
 
     Both axes matter: in the ring image the bearing runs along the circle, which is v where the person is left
     or right of the image centre (u there only changes the elevation, which the ground-plane projection drops).
     """
+    steps = [(1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0)]
+    dx, dy = u1 - info1.cx, v1 - info1.cy
+    r = math.hypot(dx, dy)
+    spread = bearing_sd1_rad > 0 and r > 0
+    if spread:  # one pixel along the circle; the response is scaled to the spread in pixels there
+        steps.append((-dy / r, dx / r, 0.0, 0.0))
     cols = []
-    h = 1.0
-    for d in np.eye(4) * h:
-        p = _intersect(u1 + d[0], v1 + d[1], info1, pose1, u2 + d[2], v2 + d[3], info2, pose2)
+    for du1, dv1, du2, dv2 in steps:
+        p = _intersect(u1 + du1, v1 + dv1, info1, pose1, u2 + du2, v2 + dv2, info2, pose2)
         if p is None:
             return None
-        cols.append((p - xy) / h)
-    j = np.stack(cols, axis=1)
-    return j @ j.T * sigma_px**2 + np.eye(2) * 1e-6
+        cols.append(p - xy)
+    j = np.stack(cols[:4], axis=1)
+    return j, (cols[4] * bearing_sd1_rad * r if spread else np.zeros(2))
+
+
+def _ray_cov_parts(j: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The covariance's parts: the ring pixel's and the other pixel's at 1 px, and the ring centre's spread."""
+    return j[:, :2] @ j[:, :2].T, j[:, 2:] @ j[:, 2:].T, np.outer(s, s)
+
+
+def _ray_cov_of(ring_cov: np.ndarray, other_cov: np.ndarray, spread_cov: np.ndarray, sigma1_px: float,
+                sigma2_px: float) -> np.ndarray:
+    return ring_cov * sigma1_px**2 + other_cov * sigma2_px**2 + spread_cov + np.eye(2) * COV_FLOOR_M2
+
+
+def _pixel_of(xy, pose, info) -> np.ndarray:
+    """The pixel of a floor point's vertical line (at half a metre up) in a level camera: truth, for calibration."""
+    uv, _ = project_world(np.array([[float(xy[0]), float(xy[1]), 0.5]]), pose, info)
+    return uv[0]
 
 
 def _stereo_parts(res, info, baseline_m: float, method: str | None = None) -> tuple[float, float]:
@@ -386,7 +447,7 @@ def _stereo_cov(parts: tuple[float, float], model_sd: tuple[float, float], info,
     s_depth = math.hypot(parts[0], model_sd[0])
     s_lat = math.hypot(parts[1], model_sd[1])
     r = _view_rotation(pose, info)
-    return r @ np.diag([s_depth**2 + 1e-6, s_lat**2 + 1e-6]) @ r.T
+    return r @ np.diag([s_depth**2 + COV_FLOOR_M2, s_lat**2 + COV_FLOOR_M2]) @ r.T
 
 
 def _best(dets) -> Any:
@@ -488,27 +549,33 @@ def run_experiment(
         n_stereo = 0
         row_cal: dict[str, Any] = {}
         stereo_ok = False
+        left_legs = None
         if d_left is not None:
             res = locate_person(bs.images["ir_left"], bs.images["ir_right"], d_left.box, i_left, baseline, cfg)
             n_stereo = int(res.n_inliers) if res.valid else 0
             if res.valid:
                 stereo_ok = True
+                left_legs = res.legs
                 est["stereo"] = _world_of_body(pose_s, res.point_body)
-                est["stereo_features"] = _world_of_body(pose_s, res.features_point_body)
+                methods = {res.centre_method}
+                if res.features_point_body is not None:  # None: too few features, the legs' midpoint alone
+                    est["stereo_features"] = _world_of_body(pose_s, res.features_point_body)
+                    methods.add("features")
                 noise_of = {m: (_stereo_parts(res, i_left, baseline, m), _stereo_model_scale(res, i_left, baseline, m))
-                            for m in {"features", res.centre_method}}
+                            for m in methods}
                 parts, g = noise_of[res.centre_method]
                 b = _stereo_terms(noise, res.centre_method)
                 covs["stereo"] = _stereo_cov(parts, (b[0] * g[0], b[1] * g[1]), i_left, pose_s)
                 if keep_rows:  # calibration: per method, the error on the camera's axes, own variances, model scale
-                    for method, key in (("features", "stereo_features"), (res.centre_method, "stereo")):
+                    keys = {"features": "stereo_features", res.centre_method: "stereo"}
+                    for method, key in ((m, keys[m]) for m in sorted(methods)):
                         err = _view_rotation(pose_s, i_left).T @ (est[key] - true_xy)
                         pm, gm = noise_of[method]
                         row_cal[f"stereo_{method}"] = [float(err[0]), float(err[1]), pm[0] ** 2, pm[1] ** 2, *gm]
         n_od = 0
         if d_omni is not None:
             n_od = _od_features(bo.images["omni"], d_omni.box, cfg)
-            uo, vo = person_centre(bo.images["omni"], d_omni.box, i_omni)
+            uo, vo, spread_o = ring_centre(bo.images["omni"], d_omni.box, i_omni)
             for name, d, info, img in (
                 ("od_fusion", d_left, i_left, "ir_left"),
                 ("od_right", d_right, i_right, "ir_right"),
@@ -516,14 +583,22 @@ def run_experiment(
                 if d is None or (name == "od_right" and not use_od_right):
                     continue
                 up, vp = person_centre(bs.images[img], d.box, info)
+                if name == "od_fusion" and LEFT_CENTRE == "legs" and left_legs is not None:
+                    up = info.cx + info.fx * math.tan(centre_bearing(left_legs))
                 p = _intersect(uo, vo, i_omni, pose_o, up, vp, info, pose_s)
                 if p is None:
                     continue
-                c = _ray_cov(uo, vo, i_omni, pose_o, up, vp, info, pose_s, p, noise.ray_sigma_px)
-                if c is not None:
-                    est[name], covs[name] = p, c
-                    if keep_rows and name == "od_fusion":  # calibration: NEES for 1 px of ray noise
-                        row_cal["od_fusion"] = nees(p - true_xy, c) * noise.ray_sigma_px**2
+                jac = _ray_jacobians(uo, vo, i_omni, pose_o, up, vp, info, pose_s, p, spread_o)
+                if jac is not None:
+                    parts = _ray_cov_parts(*jac)
+                    est[name], covs[name] = p, _ray_cov_of(*parts, noise.ring_sigma_px, noise.ray_sigma_px)
+                    if keep_rows and name == "od_fusion":  # calibration: both rays' centre errors (px), the parts
+                        r_o = math.hypot(uo - i_omni.cx, vo - i_omni.cy)
+                        ring_true = _pixel_of(true_xy, pose_o, i_omni)
+                        ring_err = math.remainder(math.atan2(vo - i_omni.cy, uo - i_omni.cx) - math.atan2(
+                            ring_true[1] - i_omni.cy, ring_true[0] - i_omni.cx), 2 * math.pi) * r_o
+                        row_cal["od_rays"] = [ring_err, spread_o * r_o, up - _pixel_of(true_xy, pose_s, info)[0]]
+                        row_cal["od_fusion"] = [*(p - true_xy), *np.concatenate([c.ravel() for c in parts])]
         w_od, w_s = rel.update(n_od, n_stereo)
 
         row: dict[str, Any] = {
@@ -551,7 +626,9 @@ def run_experiment(
         sources = [s for s in ("stereo", *od) if s in map_in]
         if sources:
             map_covs = {s: covs[s] for s in sources}
-            if use_reliability and "stereo" in map_covs and len(sources) > 1:  # eq. 6 weights as likelihood powers
+            features_stereo = stereo_ok and res.centre_method == "features"
+            if (use_reliability and "stereo" in map_covs and len(sources) > 1  # eq. 6 weights as likelihood powers
+                    and (features_stereo or LEGS_RELIABILITY)):
                 map_covs = {s: c / max(w_s if s == "stereo" else w_od, MIN_RELIABILITY) for s, c in map_covs.items()}
             fused = fuser.fuse([SensorEstimate(s, "thermal", map_in[s], map_covs[s], bs.t) for s in sources])
             if fused is not None:
@@ -684,6 +761,7 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
             + (", divided by its eq. 6 reliability weight" if use_reliability else "")
             + ("; third source O-D ray x ir_right ray" if use_od_right else ""),
             f"noise model (calibrated on trials 1000-1007, never these ticks' truth): ray {noise.ray_sigma_px:g} px, "
+            f"ring {noise.ring_sigma_px:g} px, "
             f"stereo body offset {noise.stereo_body_depth_m * 1e3:.1f} mm along the line of sight, "
             f"{noise.stereo_body_lateral_m * 1e3:.1f} mm across (features); legs' midpoint "
             f"{noise.legs_disparity_px:g} px of disparity, {noise.legs_column_px:g} px of column noise",

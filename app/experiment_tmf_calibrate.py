@@ -8,8 +8,11 @@ with motion capture. The calibration stances are trials 1000-1007 of :mod:`app.e
 evaluation (trials 0 to N-1) never uses, and only the static ranges (the person standing at 762, 1300 and
 1701 mm). The fusion itself never sees the truth.
 
-* ``ray_sigma_px``: the O-D fusion's covariance is proportional to the pixel noise squared, so the NEES at 1 px
-  gives it in closed form: ``sqrt(mean NEES_1px / 2)``.
+* ``ray_sigma_px`` / ``ring_sigma_px``: each ray centre's pixel noise, from its errors against the truth (the
+  ``ir_left`` pixel's column, the ring pixel's along the circle), the ``sigma`` with ``mean(e^2 / (spread^2 +
+  sigma^2)) = 1``, where the spread is the ring centre's own where the farther leg hides
+  (:mod:`perception.omni_legs`), 0 elsewhere. The O-D fusion's covariance propagates both to the ground plane; its
+  NEES is reported, not fitted.
 * ``stereo_body_depth_m`` / ``stereo_body_lateral_m`` (the features' median) and ``legs_disparity_px`` /
   ``legs_column_px`` (the legs' midpoint): per axis of the left camera (along and across the line of sight), the
   ``b`` with ``mean(e^2 / (v + (b g)^2)) = 1``, where ``e`` is that stereo point's error on the axis, ``v`` its own
@@ -60,12 +63,27 @@ def fit_body_offset(errors, own_variances, scale=None) -> float:
     return float(optimize.brentq(excess, 0.0, hi, xtol=1e-9))
 
 
-def fit_ray_sigma(nees_at_1px) -> float:
-    """The pixel noise that makes the mean NEES of the O-D fusion 2, from its NEES computed at 1 px."""
-    n = np.asarray(nees_at_1px, float)
-    if n.size == 0 or not np.all(np.isfinite(n)) or np.any(n < 0):
-        raise ValueError("need at least one finite, non-negative NEES")
-    return float(math.sqrt(max(float(n.mean()), 1e-12) / 2.0))
+def ray_nees(rows, ring_sigma_px: float, ray_sigma_px: float) -> np.ndarray:
+    """Per row ``[e (2), ring pixel's covariance at 1 px (4), the other pixel's (4), ring spread (4)]`` of the O-D
+    fusion, its NEES for those pixel noises (:func:`app.experiment_tmf._ray_cov_of`)."""
+    from app.experiment_tmf import _ray_cov_of
+
+    r = np.asarray(rows, float).reshape(-1, 14)
+    out = []
+    for row in r:
+        c = _ray_cov_of(row[2:6].reshape(2, 2), row[6:10].reshape(2, 2), row[10:14].reshape(2, 2), ring_sigma_px,
+                        ray_sigma_px)
+        out.append(float(row[:2] @ np.linalg.solve(c, row[:2])))
+    return np.array(out)
+
+
+def fit_pixel_sigma(errors_px, spread_px=None) -> float:
+    """A ray centre's pixel noise: the ``sigma`` with ``mean(e^2 / (spread^2 + sigma^2)) = 1`` over its errors
+    against the truth (``spread_px``: the centre's own spread where it has one, the ring's hidden leg), floored at
+    0.001 px."""
+    e = np.asarray(errors_px, float)
+    s2 = np.zeros_like(e) if spread_px is None else np.square(np.asarray(spread_px, float))
+    return max(fit_body_offset(e, s2 + 1e-12), 1e-3)
 
 
 def _calibration_trial(k: int, stance_sd_deg: float, max_ticks: int) -> list[dict[str, Any]]:
@@ -74,10 +92,10 @@ def _calibration_trial(k: int, stance_sd_deg: float, max_ticks: int) -> list[dic
     from sim_fixtures.scenario import load_scenario
 
     scenario = trial_scenario(load_scenario(SCENARIO), k, stance_sd_deg)
-    out = run_experiment(max_ticks=max_ticks, progress=False, scenario=scenario,
-                         noise=NoiseModel(ray_sigma_px=1.0), keep_rows=True)
+    out = run_experiment(max_ticks=max_ticks, progress=False, scenario=scenario, noise=NoiseModel(), keep_rows=True)
     return [{"range": r["range"], **r["cal"]} for r in out["rows"]
-            if r["range"] is not None and "stereo_features" in r["cal"] and "od_fusion" in r["cal"]]
+            if r["range"] is not None and "od_fusion" in r["cal"]
+            and ("stereo_features" in r["cal"] or "stereo_legs" in r["cal"])]
 
 
 def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, jobs: int | None = None,
@@ -93,15 +111,21 @@ def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, job
     ticks = [t for p in per_trial for t in p]
     if not ticks:
         raise ValueError("no calibration tick had both a stereo and an O-D fusion estimate")
-    st = np.array([t["stereo_features"] for t in ticks], float)  # (n, 6): e_depth, e_lat, v_depth, v_lat, g_d, g_l
-    lg = np.array([t["stereo_legs"] for t in ticks if "stereo_legs" in t], float).reshape(-1, 6)
-    od = np.array([t["od_fusion"] for t in ticks], float)
+
+    def stereo_rows(method: str, range_name: str | None = None) -> np.ndarray:
+        """(n, 6) per tick with that stereo method: e_depth, e_lat, v_depth, v_lat, g_d, g_l."""
+        return np.array([t[method] for t in ticks if method in t and range_name in (None, t["range"])],
+                        float).reshape(-1, 6)
+
+    st, lg = stereo_rows("stereo_features"), stereo_rows("stereo_legs")
+    od = np.array([t["od_fusion"] for t in ticks], float).reshape(-1, 14)
+    rays = np.array([t["od_rays"] for t in ticks], float).reshape(-1, 3)  # ring error, ring spread, left error (px)
     default = NoiseModel()
 
     def fit_axis(rows: np.ndarray, axis: int, fallback: float) -> float:
         return fit_body_offset(rows[:, axis], rows[:, 2 + axis], rows[:, 4 + axis]) if len(rows) else fallback
 
-    fit = NoiseModel(ray_sigma_px=fit_ray_sigma(od),
+    fit = NoiseModel(ray_sigma_px=fit_pixel_sigma(rays[:, 2]), ring_sigma_px=fit_pixel_sigma(rays[:, 0], rays[:, 1]),
                      stereo_body_depth_m=fit_axis(st, 0, default.stereo_body_depth_m),
                      stereo_body_lateral_m=fit_axis(st, 1, default.stereo_body_lateral_m),
                      legs_disparity_px=fit_axis(lg, 0, default.legs_disparity_px),
@@ -117,7 +141,7 @@ def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, job
     def nees_of(model: NoiseModel) -> dict[str, float | None]:
         return {"stereo_features": stereo_nees(st, model.stereo_body_depth_m, model.stereo_body_lateral_m),
                 "stereo_legs": stereo_nees(lg, model.legs_disparity_px, model.legs_column_px),
-                "od_fusion": float(np.mean(od) / model.ray_sigma_px**2)}
+                "od_fusion": float(np.mean(ray_nees(od, model.ring_sigma_px, model.ray_sigma_px)))}
 
     def rms_mm(rows: np.ndarray, axis: int) -> float | None:
         return float(np.sqrt(np.mean(rows[:, axis] ** 2)) * 1e3) if len(rows) else None
@@ -125,16 +149,17 @@ def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, job
     ranges = {}
     for name in ("close", "medium", "long"):
         sel = [i for i, t in enumerate(ticks) if t["range"] == name]
-        sel_l = np.array([t["stereo_legs"] for t in ticks if t["range"] == name and "stereo_legs" in t],
-                         float).reshape(-1, 6)
-        ranges[name] = {"n": len(sel), "n_legs": len(sel_l),
-                        "stereo_rms_depth_mm": rms_mm(st[sel], 0), "stereo_rms_lateral_mm": rms_mm(st[sel], 1),
+        sel_f, sel_l = stereo_rows("stereo_features", name), stereo_rows("stereo_legs", name)
+        ranges[name] = {"n": len(sel), "n_legs": len(sel_l), "n_features": len(sel_f),
+                        "stereo_rms_depth_mm": rms_mm(sel_f, 0), "stereo_rms_lateral_mm": rms_mm(sel_f, 1),
                         "legs_rms_depth_mm": rms_mm(sel_l, 0), "legs_rms_lateral_mm": rms_mm(sel_l, 1),
-                        "stereo_body_depth_m": fit_axis(st[sel], 0, math.nan) if sel else None,
-                        "stereo_body_lateral_m": fit_axis(st[sel], 1, math.nan) if sel else None,
+                        "stereo_body_depth_m": fit_axis(sel_f, 0, math.nan) if len(sel_f) else None,
+                        "stereo_body_lateral_m": fit_axis(sel_f, 1, math.nan) if len(sel_f) else None,
                         "legs_disparity_px": fit_axis(sel_l, 0, math.nan) if len(sel_l) else None,
                         "legs_column_px": fit_axis(sel_l, 1, math.nan) if len(sel_l) else None,
-                        "ray_sigma_px": fit_ray_sigma(od[sel]) if sel else None}
+                        "ray_sigma_px": fit_pixel_sigma(rays[sel, 2]) if sel else None,
+                        "ring_sigma_px": fit_pixel_sigma(rays[sel, 0], rays[sel, 1]) if sel else None,
+                        "ring_hidden": float(np.mean(rays[sel, 1] > 0)) if sel else None}
     return {
         "trials": list(trials), "stance_sd_deg": sd, "max_ticks": max_ticks, "n_ticks": len(ticks),
         "n_legs_ticks": len(lg),
@@ -156,6 +181,7 @@ def format_calibration(out: dict[str, Any]) -> str:
         f"{out['n_ticks']} static-range ticks ({out['n_legs_ticks']} with the legs found), against the simulator's "
         "truth",
         f"  ray_sigma_px          = {f['ray_sigma_px']:.3f}",
+        f"  ring_sigma_px         = {f['ring_sigma_px']:.3f}",
         f"  stereo_body_depth_m   = {f['stereo_body_depth_m']:.4f}",
         f"  stereo_body_lateral_m = {f['stereo_body_lateral_m']:.4f}",
         f"  legs_disparity_px     = {f['legs_disparity_px']:.3f}",
@@ -167,15 +193,18 @@ def format_calibration(out: dict[str, Any]) -> str:
     ]
     for name, r in out["ranges"].items():
         if r["n"]:
-            bd, bl = r["stereo_body_depth_m"] * 1e3, r["stereo_body_lateral_m"] * 1e3
-            line = (f"  {name:6s} {r['n']:4d} ticks: features rms error {r['stereo_rms_depth_mm']:.1f} mm along the "
-                    f"line of sight, {r['stereo_rms_lateral_mm']:.1f} mm across (body offset fitted here alone "
-                    f"{bd:.1f} / {bl:.1f} mm)")
+            line = f"  {name:6s} {r['n']:4d} ticks: "
+            if r["n_features"]:
+                bd, bl = r["stereo_body_depth_m"] * 1e3, r["stereo_body_lateral_m"] * 1e3
+                line += (f"features ({r['n_features']} ticks) rms error {r['stereo_rms_depth_mm']:.1f} mm along the "
+                         f"line of sight, {r['stereo_rms_lateral_mm']:.1f} mm across (body offset fitted here alone "
+                         f"{bd:.1f} / {bl:.1f} mm)")
             if r["n_legs"]:
                 line += (f"; legs ({r['n_legs']} ticks) {r['legs_rms_depth_mm']:.1f} / "
                          f"{r['legs_rms_lateral_mm']:.1f} mm ({r['legs_disparity_px']:.2f} / "
                          f"{r['legs_column_px']:.2f} px)")
-            lines.append(line + f"; ray {r['ray_sigma_px']:.2f} px")
+            lines.append(line + f"; ray {r['ray_sigma_px']:.2f} px, ring {r['ring_sigma_px']:.2f} px (farther leg "
+                         f"hidden on {100 * r['ring_hidden']:.0f} %)")
     lines.append("the defaults live in app/experiment_tmf.py (NoiseModel)")
     return "\n".join(lines)
 

@@ -298,10 +298,20 @@ def baseline(n_frames: int, fast_repeats: int = 5) -> dict:
     return out
 
 
+def _one_sample_per_column(sc):
+    """The scenario with every camera at one sample per pixel column: the naive cast is one ray per pixel."""
+    import dataclasses
+
+    robots = tuple(dataclasses.replace(r, cameras={k: dataclasses.replace(c, column_supersample=1)
+                                                   for k, c in r.cameras.items()}) for r in sc.robots)
+    return dataclasses.replace(sc, robots=robots)
+
+
 def agreement_checks(n_frames: int = 3) -> list[dict]:
     """Object-id agreement (no timing) on scenes the square baseline lacks: a person (sphere head), thermal
     stereo, many obstacles."""
-    cases = [("tmf_two_robots ir_left", load_scenario("tmf_two_robots"), "stereo_ir", 0, 60, 60),
+    tmf = _one_sample_per_column(load_scenario("tmf_two_robots"))
+    cases = [("tmf_two_robots ir_left", tmf, "stereo_ir", 0, 60, 60),
              ("square+40 left", square_with_obstacles(40), None, 0, 5, 30)]
     out = []
     for label, sc, robot, ci, first, stride in cases:
@@ -351,7 +361,7 @@ def print_report(res: dict) -> None:
                          for c in r["cameras"])
         p(f"  {r['scenario']:<16}{cams:<52}{r['median_ms']:>10.2f}{r['p95_ms']:>9.2f}{r['rtf']:>7.2f}x  "
           f"{_yes(r['meets_aim'])}")
-    p("  (omni: render grid is the 1024-column polar panorama, remapped to the 640x480 ring image)")
+    p("  (render grids: columns x column_supersample; omni: a 1024-column polar panorama, remapped to the ring)")
     p("")
     p("  Stage medians per tick, ms (share of total tick time)")
     p(f"  {'scenario':<16}" + "".join(f"{s:>16}" for s in STAGES))

@@ -199,3 +199,14 @@ def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float
     axes_a = np.array(axes)
     return LegsFit(axes_xz=axes_a, radii_m=np.array(radii), centre_xz=axes_a.mean(axis=0),
                    row_px=float(np.median(rows)), n_rows=len(rows), edge_sd_px=float(max(sds)), n_right_edges=n_right)
+
+
+def centre_bearing(fit: LegsFit) -> float:
+    """The bearing (radians, ``atan2(x, z)`` in the left optical frame) of the legs' midpoint from the left image
+    alone: each leg's bearing and angular half-width ``alpha`` are the left image's, and with one radius for both
+    legs their ranges are in the ratio ``1 / sin(alpha)``, so the right image (the stereo range) is not needed. A ray
+    through it is independent of the stereo range's error, which is what a second sensor's ray must be."""
+    d = np.hypot(fit.axes_xz[:, 0], fit.axes_xz[:, 1])
+    phi = np.arctan2(fit.axes_xz[:, 0], fit.axes_xz[:, 1])
+    scale = 1.0 / np.clip(fit.radii_m / d, 1e-9, 1.0)  # each leg's range over the common radius
+    return float(math.atan2(float(np.sum(scale * np.sin(phi))), float(np.sum(scale * np.cos(phi)))))

@@ -120,7 +120,7 @@ class StereoResult:
     n_matched: int  # features matched into the right image and passing the disparity filters
     disparities: np.ndarray  # (n_matched,) x_l - x_r in pixels
     valid: bool
-    reason: str  # "ok" or why not
+    reason: str  # "ok" (or "ok: the legs' midpoint (...)" without the features' median), or why not
     n_inliers: int = 0  # matches kept by the MAD test (the count behind the paper's reliability weights)
     inliers: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))  # (n_matched,)
     points_left: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (n_matched, 2) pixels
@@ -128,7 +128,9 @@ class StereoResult:
     point_body: np.ndarray | None = None  # (3,) robot body frame (x forward, y left, z up)
     depth_spread_m: float | None = None  # 1.4826 * MAD of the inlier depths
     legs: LegsFit | None = None  # the legs' fit, with centre="legs" when it succeeded
-    features_point_cam: np.ndarray | None = None  # (3,) the features' median point, also when the legs' replaced it
+    # (3,) the features' median point, also when the legs' replaced it; None when too few features for it (the legs'
+    # midpoint alone, with centre="legs")
+    features_point_cam: np.ndarray | None = None
     features_point_body: np.ndarray | None = None  # (3,) the same in the body frame
 
     @property
@@ -305,9 +307,11 @@ def locate_person(left, right, box: Box, info_left: CameraInfo, baseline_m: floa
     pl_a, pr_a, d = pl_a[keep], pr_a[keep], d[keep]
     n_matched = len(d)
     common = dict(n_matched=n_matched, disparities=d, points_left=pl_a, points_right=pr_a)
+    box_t = (bx, by, bw, bh)
     if n_matched < cfg.min_matches:
-        return _result(n_features, f"{n_matched} matched features, fewer than min_matches={cfg.min_matches}",
-                       inliers=np.ones(n_matched, bool), n_inliers=n_matched, **common)
+        return _legs_only(left, right, box_t, info_left, baseline_m, d, cfg, n_features,
+                          f"{n_matched} matched features, fewer than min_matches={cfg.min_matches}",
+                          inliers=np.ones(n_matched, bool), n_inliers=n_matched, **common)
 
     z = depth_from_disparity(d, info_left.fx, baseline_m)
     med = float(np.median(z))
@@ -315,25 +319,51 @@ def locate_person(left, right, box: Box, info_left: CameraInfo, baseline_m: floa
     inl = np.abs(z - med) <= cfg.mad_k * MAD_TO_SIGMA * mad
     n_inl = int(inl.sum())
     if n_inl < cfg.min_matches:
-        return _result(n_features, f"{n_inl} consistent depths, fewer than min_matches={cfg.min_matches}",
-                       inliers=inl, n_inliers=n_inl, **common)
+        return _legs_only(left, right, box_t, info_left, baseline_m, d[inl], cfg, n_features,
+                          f"{n_inl} consistent depths, fewer than min_matches={cfg.min_matches}",
+                          inliers=inl, n_inliers=n_inl, **common)
     zi = z[inl]
     depth = float(np.median(zi))
     spread = MAD_TO_SIGMA * float(np.median(np.abs(zi - depth)))
     u, vv = np.median(pl_a[inl], axis=0)
     p_cam = np.array([(u - info_left.cx) * depth / info_left.fx, (vv - info_left.cy) * depth / info_left.fy, depth])
     p_features = p_cam
-    legs = _legs(left, right, (bx, by, bw, bh), info_left, baseline_m, depth, cfg) if cfg.centre == "legs" else None
+    legs = _legs(left, right, box_t, info_left, baseline_m, depth, cfg) if cfg.centre == "legs" else None
     if legs is not None:
-        x, z = (float(c) for c in legs.centre_xz)
-        p_cam = np.array([x, (legs.row_px - info_left.cy) * z / info_left.fy, z])
-        depth = z
-    r_body = mount_rotation(info_left.model, info_left.yaw_rad)
-    t_body = np.asarray(info_left.mount_m, float)
+        p_cam, depth = _legs_point(legs, info_left), float(legs.centre_xz[1])
+    r_body, t_body = _body_transform(info_left)
     return StereoResult(point_cam=p_cam, depth_m=depth, n_features=n_features, n_matched=n_matched, disparities=d,
                         valid=True, reason="ok", n_inliers=n_inl, inliers=inl, points_left=pl_a, points_right=pr_a,
                         point_body=r_body @ p_cam + t_body, depth_spread_m=spread, legs=legs,
                         features_point_cam=p_features, features_point_body=r_body @ p_features + t_body)
+
+
+def _legs_point(legs: LegsFit, info_left: CameraInfo) -> np.ndarray:
+    x, z = (float(c) for c in legs.centre_xz)
+    return np.array([x, (legs.row_px - info_left.cy) * z / info_left.fy, z])
+
+
+def _body_transform(info_left: CameraInfo) -> tuple[np.ndarray, np.ndarray]:
+    return mount_rotation(info_left.model, info_left.yaw_rad), np.asarray(info_left.mount_m, float)
+
+
+def _legs_only(left, right, box, info_left: CameraInfo, baseline_m: float, hint_disparities: np.ndarray,
+               cfg: StereoConfig, n_features: int, reason: str, **common) -> StereoResult:
+    """Too few features for the paper's median, but with ``centre="legs"`` their disparities still hint the range
+    the legs' fit pairs its edges at (the features sit on the legs' edges at close range, where a person turned
+    away shows four corners or fewer): the legs' midpoint when they are found, else invalid with ``reason``."""
+    d = hint_disparities[np.isfinite(hint_disparities) & (hint_disparities > 0)]
+    if cfg.centre != "legs" or len(d) == 0:
+        return _result(n_features, reason, **common)
+    hint = float(np.median(depth_from_disparity(d, info_left.fx, baseline_m)))
+    legs = _legs(left, right, box, info_left, baseline_m, hint, cfg)
+    if legs is None:
+        return _result(n_features, reason + "; the legs were not found either", **common)
+    p_cam = _legs_point(legs, info_left)
+    r_body, t_body = _body_transform(info_left)
+    return StereoResult(point_cam=p_cam, depth_m=float(p_cam[2]), n_features=n_features, valid=True,
+                        reason=f"ok: the legs' midpoint ({reason})", point_body=r_body @ p_cam + t_body, legs=legs,
+                        **common)
 
 
 def _legs(left, right, box, info_left: CameraInfo, baseline_m: float, depth_hint: float,

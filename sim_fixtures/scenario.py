@@ -102,6 +102,9 @@ class CameraSpec:
     motion_blur: bool = True
     xi: float = 0.95  # omni only: Mei mirror parameter
     elevation_deg: tuple[float, float] = (-55.0, 25.0)  # omni only: ring from inner to outer edge
+    # thermal and omni cameras: samples per image column (omni: per panorama azimuth column), averaged, as a pixel
+    # integrates the light over its footprint; one sample per column puts every vertical edge on a column boundary
+    column_supersample: int = 1
     temp_range_c: tuple[float, float] = (14.0, 44.0)  # thermal only: temperatures of grey levels 0 and 255
 
 

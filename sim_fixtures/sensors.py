@@ -45,10 +45,11 @@ class SimCamera:
     """One simulated camera mounted on a robot."""
 
     def __init__(self, info: CameraInfo, spec: CameraSpec, renderer: GridRenderer, rng: np.random.Generator,
-                 baseline_m: float = 0.0) -> None:
+                 baseline_m: float = 0.0, supersample: int = 1) -> None:
         self.info, self.spec, self.renderer, self.baseline = info, spec, renderer, baseline_m
+        self.supersample = int(supersample)  # grid columns per image (or panorama) column
         g = renderer.grid
-        h, w = g.H, g.W
+        h, w = g.H, g.W // self.supersample
         channels = 3 if info.modality == "rgb" else 1
         shape = (NOISE_BANK, h, w, 3) if channels == 3 else (NOISE_BANK, h, w)
         # int16, added with saturation by cv2.add
@@ -76,7 +77,13 @@ class SimCamera:
             if k >= 2:
                 img = cv2.blur(img, (k, 1))
         depth = self._depth(buf, pick) if self.info.has_depth else None
-        boxes = self._boxes(buf.OBJ, buf.silhouettes, buf.actor_blocks, tables)
+        k = self.supersample
+        if k == 1:
+            boxes = self._boxes(buf.OBJ, buf.silhouettes, buf.actor_blocks, tables)
+        else:  # ids and silhouettes: each column's middle sample
+            blocks = {a: [r0, r1, c0 // k, -(-c1 // k)] for a, (r0, r1, c0, c1) in buf.actor_blocks.items()}
+            boxes = self._boxes(buf.OBJ[:, k // 2::k], {a: m[:, k // 2::k] for a, m in buf.silhouettes.items()},
+                                blocks, tables)
         return img, depth, boxes
 
     def _shade_rgb(self, buf: Buffers, tables: SceneTables, gain: float, pick: int) -> np.ndarray:
@@ -95,7 +102,8 @@ class SimCamera:
         return np.take(atlas, idx)
 
     def _shade_thermal(self, buf: Buffers, tables: SceneTables, pick: int) -> np.ndarray:
-        grey = cv2.GaussianBlur(self._thermal_grey(buf, tables), (5, 5), 1.1)
+        grey = _column_means(self._thermal_grey(buf, tables), self.supersample)
+        grey = cv2.GaussianBlur(grey, (5, 5), 1.1)
         return cv2.add(grey, self.noise[pick], dtype=cv2.CV_8U)
 
     def _depth(self, buf: Buffers, pick: int) -> np.ndarray:
@@ -144,9 +152,9 @@ class OmniSimCamera(SimCamera):
     """Renders a polar panorama and remaps it to the ring image of a central catadioptric camera."""
 
     def __init__(self, info: CameraInfo, spec: CameraSpec, renderer: GridRenderer, rng: np.random.Generator,
-                 model: OmniCamera, r_in: float, r_out: float) -> None:
+                 model: OmniCamera, r_in: float, r_out: float, supersample: int = 1) -> None:
         self.model, self.r_in, self.r_out = model, r_in, r_out
-        super().__init__(info, spec, renderer, rng)
+        super().__init__(info, spec, renderer, rng, supersample=supersample)
         h, w = info.height, info.width
         self.noise = np.rint(rng.standard_normal((NOISE_BANK, h, w), dtype=np.float32) * spec.noise_std
                              ).astype(np.int16)
@@ -155,7 +163,8 @@ class OmniSimCamera(SimCamera):
         dx, dy = xx - model.cx, yy - model.cy
         rho = np.hypot(dx, dy)
         phi = np.mod(np.arctan2(dy, dx), 2 * np.pi)
-        self.map_x = (phi / (2 * np.pi) * g.W - 0.5 + 1.0).astype(np.float32)  # +1: one wrap column padded in front
+        n_cols = g.W // self.supersample
+        self.map_x = (phi / (2 * np.pi) * n_cols - 0.5 + 1.0).astype(np.float32)  # +1: one wrap column padded in front
         self.map_y = ((rho - r_in) / (r_out - r_in) * g.H - 0.5).astype(np.float32)
         self.inside = (rho >= r_in) & (rho <= r_out)
         self.map_y[~self.inside] = -10.0  # lands on the constant (black) border
@@ -169,18 +178,27 @@ class OmniSimCamera(SimCamera):
         c, s = math.cos(th), math.sin(th)
         mx, my, _ = self.info.mount_m
         buf = self.renderer.render(prims, x + c * mx - s * my, y + s * mx + c * my, th)
-        ring = cv2.GaussianBlur(self._to_ring(self._thermal_grey(buf, tables), cv2.INTER_LINEAR), (5, 5), 1.0)
+        pano = _column_means(self._thermal_grey(buf, tables), self.supersample)
+        k = self.supersample  # ids and silhouettes: each column's middle sample
+        ring = cv2.GaussianBlur(self._to_ring(pano, cv2.INTER_LINEAR), (5, 5), 1.0)
         img = cv2.add(ring, self.noise[pick], dtype=cv2.CV_8U)
         img[~self.inside] = 0
-        obj = self._to_ring(buf.OBJ, cv2.INTER_NEAREST)
+        obj = self._to_ring(np.ascontiguousarray(buf.OBJ[:, k // 2::k]), cv2.INTER_NEAREST)
         obj[~self.inside] = -1
         boxes = []
         h, w = obj.shape
         for actor, sil in buf.silhouettes.items():
             name, kind, lo_id, hi_id = tables.actor_ranges[actor]
-            ring_sil = self._to_ring(sil.astype(np.uint8), cv2.INTER_NEAREST) > 0
+            ring_sil = self._to_ring(np.ascontiguousarray(sil[:, k // 2::k]).astype(np.uint8), cv2.INTER_NEAREST) > 0
             boxes.append(_box_truth(name, kind, obj, ring_sil, lo_id, hi_id, (0, 0), (w, h)))
         return img, None, boxes
+
+
+def _column_means(grid_image: np.ndarray, k: int) -> np.ndarray:
+    """Each run of ``k`` grid columns averaged into one image column: what a pixel that integrates light sees."""
+    if k == 1:
+        return grid_image
+    return cv2.resize(grid_image, (grid_image.shape[1] // k, grid_image.shape[0]), interpolation=cv2.INTER_AREA)
 
 
 def thermal_grey_levels(temps_c: np.ndarray, temp_range_c: tuple[float, float] = THERMAL_RANGE_C) -> np.ndarray:
@@ -189,19 +207,26 @@ def thermal_grey_levels(temps_c: np.ndarray, temp_range_c: tuple[float, float] =
     return np.clip((np.asarray(temps_c, dtype=np.float32) - lo) * (255.0 / (hi - lo)), 0, 255)
 
 
+def _pinhole_grid(model: PinholeCamera, yaw: float, k: int) -> PinholeGrid:
+    """The camera's ray grid with ``k`` samples across each pixel column, at the centres of its k equal parts."""
+    return PinholeGrid(model.width * k, model.height, model.fx * k, model.fy, k * (model.cx + 0.5) - 0.5, model.cy,
+                       yaw)
+
+
 def make_cameras(kind: str, spec: CameraSpec, room, ceiling_z: float, light: Light, rng: np.random.Generator
                  ) -> list[SimCamera]:
     """The cameras one sensor kind contributes: stereo -> left/right (+depth), stereo_ir -> ir_left/ir_right,
     omni_ir -> omni, thermal -> thermal (a single perspective thermal camera), rgb -> rgb (one colour camera)."""
     yaw = math.radians(spec.yaw_deg)
     mx, my, mz = spec.mount_m
+    k = int(spec.column_supersample)
     if kind in ("thermal", "rgb"):
         model = PinholeCamera.from_hfov(spec.width, spec.height, spec.hfov_deg)
         info = model.info(kind, (mx, my, mz), yaw, "thermal" if kind == "thermal" else "rgb")
         if kind == "thermal":
             info = dataclasses.replace(info, temp_range_c=tuple(float(v) for v in spec.temp_range_c))
-        grid = PinholeGrid(model.width, model.height, model.fx, model.fy, model.cx, model.cy, yaw)
-        return [SimCamera(info, spec, GridRenderer(grid, mz, room, ceiling_z, light), rng)]
+        grid = _pinhole_grid(model, yaw, k)
+        return [SimCamera(info, spec, GridRenderer(grid, mz, room, ceiling_z, light), rng, supersample=k)]
     if kind in ("stereo", "stereo_ir"):
         model = PinholeCamera.from_hfov(spec.width, spec.height, spec.hfov_deg)
         modality = "rgb" if kind == "stereo" else "thermal"
@@ -213,8 +238,9 @@ def make_cameras(kind: str, spec: CameraSpec, room, ceiling_z: float, light: Lig
             info = model.info(name, mount, yaw, modality, has_depth=(kind == "stereo" and i == 0))
             if modality == "thermal":
                 info = dataclasses.replace(info, temp_range_c=tuple(float(v) for v in spec.temp_range_c))
-            grid = PinholeGrid(model.width, model.height, model.fx, model.fy, model.cx, model.cy, yaw)
-            cams.append(SimCamera(info, spec, GridRenderer(grid, mz, room, ceiling_z, light), rng, spec.baseline_m))
+            grid = _pinhole_grid(model, yaw, k)
+            cams.append(SimCamera(info, spec, GridRenderer(grid, mz, room, ceiling_z, light), rng, spec.baseline_m,
+                                  supersample=k))
         return cams
     if kind == "omni_ir":
         model = OmniCamera.ring(spec.width, spec.height, spec.xi, spec.elevation_deg)
@@ -225,8 +251,9 @@ def make_cameras(kind: str, spec: CameraSpec, room, ceiling_z: float, light: Lig
         rays = model.lift(np.stack([model.cx + radii, np.full(n_rows, model.cy)], axis=1))
         elevations = np.arcsin(np.clip(-rays[:, 2], -1, 1))
         n_cols = 1024
-        grid = PanoramaGrid(n_cols, elevations, yaw)
+        grid = PanoramaGrid(n_cols * k, elevations, yaw)
         info = dataclasses.replace(model.info("omni", (mx, my, mz), yaw),
                                    temp_range_c=tuple(float(v) for v in spec.temp_range_c))
-        return [OmniSimCamera(info, spec, GridRenderer(grid, mz, room, ceiling_z, light), rng, model, r_in, r_out)]
+        return [OmniSimCamera(info, spec, GridRenderer(grid, mz, room, ceiling_z, light), rng, model, r_in, r_out,
+                              supersample=k)]
     raise ValueError(f"unknown sensor kind {kind!r}")

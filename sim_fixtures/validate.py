@@ -357,6 +357,7 @@ def _camera_check(kind: str) -> Check:
         "baseline_m": _num(gt=0, unit="m", note="a stereo pair needs two separated cameras") if pair else _NONNEG,
         "max_range_m": _POS, "min_range_m": _NONNEG, "disparity_noise_px": _NONNEG, "noise_std": _NONNEG,
         "motion_blur": _bool, "xi": _NONNEG,
+        "column_supersample": _num(ge=1, le=16, integer=True),
         "elevation_deg": _vec(2, "[inner, outer] elevation in degrees", _num(ge=-90, le=90, unit="deg")),
         "temp_range_c": _vec(2, "[coldest, hottest] temperature in degC of grey levels 0 and 255",
                              _num(gt=-273.15, unit="degC")),
@@ -379,6 +380,10 @@ def _camera_check(kind: str) -> Check:
         if tr is not None and not schema["temp_range_c"](tr, "") and tr[0] >= tr[1]:
             out.append(f"{_join(path, 'temp_range_c')}: the coldest temperature ({_g(tr[0])} degC) must be below "
                        f"the hottest ({_g(tr[1])} degC)")
+        ss = v.get("column_supersample")
+        if kind in ("stereo", "rgb") and ss not in (None, 1) and not schema["column_supersample"](ss, ""):
+            out.append(f"{_join(path, 'column_supersample')}: supersampling is for thermal and omni cameras; "
+                       f"'{kind}' renders one sample per column (leave it out or set 1)")
         return out
 
     return check

@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from app import experiment_tmf as tmf
-from app.experiment_tmf_calibrate import calibrate, fit_body_offset, fit_ray_sigma, format_calibration
+from app.experiment_tmf_calibrate import calibrate, fit_body_offset, fit_pixel_sigma, format_calibration, ray_nees
 
 
 def test_body_offset_recovers_a_known_offset():
@@ -58,10 +58,24 @@ def test_body_offset_makes_the_mean_nees_one_or_leaves_it_below(errors, sd):
     assert m == pytest.approx(1.0, abs=1e-4) if b > 0 else m <= 1.0 + 1e-12
 
 
-def test_ray_sigma_in_closed_form():
-    # NEES at 1 px scales as 1 / sigma^2: a mean of 8 at 1 px is 2 at 2 px
-    assert fit_ray_sigma([6.0, 10.0]) == pytest.approx(2.0)
-    assert fit_ray_sigma([0.5, 0.5]) == pytest.approx(0.5)
+def test_pixel_sigma_is_the_rms_without_spread():
+    e = np.array([0.1, -0.3, 0.2, 0.0])
+    assert fit_pixel_sigma(e) == pytest.approx(float(np.sqrt(np.mean(e**2))), rel=1e-6)
+    assert fit_pixel_sigma([0.0, 0.0]) == pytest.approx(1e-3)  # floored
+
+
+def test_pixel_sigma_leaves_the_spread_its_share():
+    e, spread = np.array([0.1, -0.1, 2.0]), np.array([0.0, 0.0, 2.0])  # the third centre's own spread explains it
+    sigma = fit_pixel_sigma(e, spread)
+    assert float(np.mean(e**2 / (spread**2 + sigma**2))) == pytest.approx(1.0, abs=1e-6)
+    assert sigma < fit_pixel_sigma(e)
+
+
+def test_ray_nees_adds_the_three_parts():
+    eye = np.eye(2).ravel()
+    row = np.array([[1.0, 2.0, *(2.0 * eye), *(3.0 * eye), *(1.0 * eye)]])
+    # covariance 2 * 0.5^2 + 3 * 1^2 + 1 = 4.5 (+ the 1e-10 floor) on both axes: NEES (1 + 4) / 4.5
+    assert ray_nees(row, 0.5, 1.0)[0] == pytest.approx(5.0 / 4.5, rel=1e-6)
 
 
 def test_bad_input_is_refused():
@@ -73,15 +87,16 @@ def test_bad_input_is_refused():
         fit_body_offset([1.0], [0.0])
     with pytest.raises(ValueError, match="finite"):
         fit_body_offset([math.nan], [1.0])
-    with pytest.raises(ValueError, match="NEES"):
-        fit_ray_sigma([])
-    with pytest.raises(ValueError, match="NEES"):
-        fit_ray_sigma([-1.0])
+    with pytest.raises(ValueError, match="as many errors"):
+        fit_pixel_sigma([])
+    with pytest.raises(ValueError, match="finite"):
+        fit_pixel_sigma([math.nan])
 
 
 def test_noise_model_refuses_bad_values():
-    for kw in ({"ray_sigma_px": 0.0}, {"ray_sigma_px": math.inf}, {"stereo_body_depth_m": -0.01},
-               {"stereo_body_lateral_m": True}, {"stereo_body_depth_m": "0.01"}, {"legs_disparity_px": -0.1},
+    for kw in ({"ray_sigma_px": 0.0}, {"ray_sigma_px": math.inf}, {"ring_sigma_px": 0.0},
+               {"stereo_body_depth_m": -0.01}, {"stereo_body_lateral_m": True}, {"stereo_body_depth_m": "0.01"},
+               {"legs_disparity_px": -0.1},
                {"legs_column_px": math.nan}):
         with pytest.raises(ValueError, match="NoiseModel"):
             tmf.NoiseModel(**kw)
@@ -103,6 +118,7 @@ def test_committed_noise_model_is_the_calibration():
     out = calibrate(progress=False)
     fit, committed = out["fit"], tmf.NoiseModel()
     assert fit["ray_sigma_px"] == pytest.approx(committed.ray_sigma_px, abs=0.005)
+    assert fit["ring_sigma_px"] == pytest.approx(committed.ring_sigma_px, abs=0.005)
     assert fit["stereo_body_depth_m"] == pytest.approx(committed.stereo_body_depth_m, abs=5e-5)
     assert fit["stereo_body_lateral_m"] == pytest.approx(committed.stereo_body_lateral_m, abs=5e-5)
     assert fit["legs_disparity_px"] == pytest.approx(committed.legs_disparity_px, abs=5e-4)
@@ -110,7 +126,7 @@ def test_committed_noise_model_is_the_calibration():
     for name in ("stereo_features", "stereo_legs"):
         assert out["mean_nees_fit"][name] == pytest.approx(2.0, abs=1e-3)
         assert out["mean_nees_current"][name] == pytest.approx(2.0, rel=0.02)
-    assert out["mean_nees_fit"]["od_fusion"] == pytest.approx(2.0, abs=1e-6)
+    assert 1.0 < out["mean_nees_fit"]["od_fusion"] < 3.0  # reported, not fitted: both rays' noises propagated
     assert out["n_ticks"] > 800 and all(r["n"] > 100 for r in out["ranges"].values())
     assert out["n_legs_ticks"] > 0.9 * out["n_ticks"]  # the person stands: the stereo pair sees both legs
     assert "ray_sigma_px" in format_calibration(out)

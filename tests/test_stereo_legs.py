@@ -132,6 +132,16 @@ def test_locate_person_legs_centre_and_fallback():
     narrow = locate_person(left, right, _box(legs), info, B, StereoConfig(centre="legs", legs_radius_m=(0.02, 0.05)))
     assert narrow.centre_method == "features" and narrow.legs is None
     assert narrow.point_cam == pytest.approx(feats.point_cam)
+    # too few features for the paper's median (fewer than min_matches): their disparities still hint the range the
+    # legs' edges are paired at, so the legs' midpoint stands alone; the features' stereo is invalid
+    few = feats.n_inliers + 1
+    alone = locate_person(left, right, _box(legs), info, B, StereoConfig(centre="legs", min_matches=few))
+    assert alone.valid and alone.centre_method == "legs" and alone.reason.startswith("ok: the legs' midpoint")
+    assert alone.features_point_cam is None and alone.features_point_body is None
+    assert alone.point_cam == pytest.approx(res.point_cam)
+    assert alone.n_inliers == feats.n_inliers  # the count behind the eq. 6 weight is still the features'
+    none = locate_person(left, right, _box(legs), info, B, StereoConfig(centre="features", min_matches=few))
+    assert not none.valid and "fewer than min_matches" in none.reason
 
 
 @pytest.mark.parametrize("kw", [{"centre": "middle"}, {"legs_tolerance": 0.5}, {"legs_tolerance": 0.0},
@@ -170,3 +180,19 @@ def test_flat_or_bordering_runs_never_index_outside_the_image():
         assert out.shape == (20,) and np.all(np.isnan(out))
     # the right edge of the run cut by the border is whole: between pixels 5 and 6
     assert _area_edges(img, rows, np.full(20, 6), 120.0, False) == pytest.approx(np.full(20, 5.5))
+
+
+@given(st.floats(-0.4, 0.4), st.floats(0.6, 3.0), st.floats(0.0, math.pi), st.floats(0.1, 0.4), st.floats(0.03, 0.09))
+def test_centre_bearing_is_the_midpoints_from_angles_alone(x, z, psi, spacing, radius):
+    """With one radius for both legs, their angular half-widths give their ranges' ratio: the bearing of the axes'
+    midpoint follows from the left image's bearings and half-widths alone."""
+    from perception.stereo_legs import LegsFit, centre_bearing
+
+    half = 0.5 * spacing * np.array([math.cos(psi), math.sin(psi)])
+    axes = np.array([[x, z], [x, z]]) + np.array([half, -half])
+    fit = LegsFit(axes_xz=axes, radii_m=np.array([radius, radius]), centre_xz=axes.mean(axis=0), row_px=0.0,
+                  n_rows=10, edge_sd_px=0.1, n_right_edges=4)
+    assert centre_bearing(fit) == pytest.approx(math.atan2(x, z), abs=1e-9)
+    scaled = LegsFit(axes_xz=axes * 1.7, radii_m=fit.radii_m * 1.7, centre_xz=fit.centre_xz * 1.7, row_px=0.0,
+                     n_rows=10, edge_sd_px=0.1, n_right_edges=4)
+    assert centre_bearing(scaled) == pytest.approx(centre_bearing(fit), abs=1e-9)  # no absolute range needed

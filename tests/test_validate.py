@@ -589,3 +589,40 @@ def test_problems_in_file_reports_content_problems(tmp_path):
     p.write_text('name = "neg"\nseed = 1\nduration_s = -3\ndt_s = 0.1\n[world]\nsize_m = [8, 6]\n'
                  '[target]\nkind = "human"\nwaypoints_m = [[1, 1]]\n[[robots]]\nname = "r"\nstart_pose = [2, 2, 0]\n')
     assert problems_in_file(str(p)) == ["duration_s: must be > 0 s (got -3)"]
+
+
+@pytest.mark.parametrize("value", [0, 2.5, 17, "4", True])
+def test_column_supersample_must_be_a_small_whole_number(value):
+    raw = minimal()
+    raw["robots"][0]["sensors"] = ["omni_ir"]
+    raw["robots"][0]["omni_ir"] = {"column_supersample": value}
+    assert only(raw).startswith("robots[0].omni_ir.column_supersample:")
+
+
+def test_column_supersample_changes_the_ring_image_at_edges_only():
+    """Supersampling averages each column's samples: the ring image keeps its size and differs from one sample per
+    column only where an edge crosses a column (the person, the robot, the walls' corners)."""
+    import dataclasses
+
+    import numpy as np
+
+    from sim_fixtures.scenario import load_scenario
+    from sim_fixtures.simulator import Simulator
+
+    sc = load_scenario("tmf_two_robots")
+
+    def ring(k: int) -> np.ndarray:
+        robots = tuple(dataclasses.replace(r, cameras={n: dataclasses.replace(c, column_supersample=k)
+                                                       for n, c in r.cameras.items()}) for r in sc.robots)
+        return Simulator(dataclasses.replace(sc, robots=robots)).reset()["omni_ir"].images["omni"]
+
+    one, four = ring(1), ring(4)
+    assert one.shape == four.shape
+    diff = np.abs(one.astype(int) - four.astype(int))
+    assert 0.0 < float(np.mean(diff > 8)) < 0.05
+
+
+def test_column_supersample_is_refused_for_colour_cameras():
+    raw = minimal()
+    raw["robots"][0]["stereo"] = {"column_supersample": 4}
+    assert only(raw).startswith("robots[0].stereo.column_supersample: supersampling is for thermal and omni cameras")
