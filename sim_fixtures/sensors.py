@@ -220,6 +220,9 @@ def make_cameras(kind: str, spec: CameraSpec, room, ceiling_z: float, light: Lig
     yaw = math.radians(spec.yaw_deg)
     mx, my, mz = spec.mount_m
     k = int(spec.column_supersample)
+    if k != 1 and kind in ("stereo", "rgb"):
+        raise ValueError(f"column_supersample is for thermal and omni cameras; a {kind!r} camera renders one sample "
+                         f"per column, got {k}")
     if kind in ("thermal", "rgb"):
         model = PinholeCamera.from_hfov(spec.width, spec.height, spec.hfov_deg)
         info = model.info(kind, (mx, my, mz), yaw, "thermal" if kind == "thermal" else "rgb")

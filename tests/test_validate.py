@@ -626,3 +626,17 @@ def test_column_supersample_is_refused_for_colour_cameras():
     raw = minimal()
     raw["robots"][0]["stereo"] = {"column_supersample": 4}
     assert only(raw).startswith("robots[0].stereo.column_supersample: supersampling is for thermal and omni cameras")
+
+
+def test_column_supersample_of_a_colour_camera_built_in_code_is_refused():
+    import dataclasses
+
+    import numpy as np
+
+    from sim_fixtures.render import Light
+    from sim_fixtures.scenario import STEREO_DEFAULT
+    from sim_fixtures.sensors import make_cameras
+
+    spec = dataclasses.replace(STEREO_DEFAULT, column_supersample=2)
+    with pytest.raises(ValueError, match="column_supersample is for thermal and omni cameras"):
+        make_cameras("stereo", spec, (8.0, 6.0), 2.7, Light(0.0, 0.5), np.random.default_rng(0))
