@@ -195,10 +195,12 @@ def test_tmf_pair_in_the_tree_fused_estimate_beats_the_stereo_robot_alone_and_bo
     assert stereo["fleet"]["rmse_m"] < 0.05
     nees = stereo["fleet"]["nees"]["mean"]
     assert 0.5 < nees < 4.0  # the fused covariance is roughly honest (the own filter's is not: ticks correlate)
+    # from the third tick, once each robot has the other's first message (before it the two cannot share a claim);
+    # apart after that only while the person walks, each robot fusing its own newest view with the peer's older one
     agree = [abs(np.subtract(t["stereo_ir"]["fleet_est"], t["omni_ir"]["fleet_est"])).max() < 0.03
              and t["stereo_ir"]["fleet_assignment"] == t["omni_ir"]["fleet_assignment"]
-             for t in lines if t["stereo_ir"]["fleet_est"] and t["omni_ir"]["fleet_est"]]
-    assert len(agree) > 100 and np.mean(agree) > 0.95
+             for t in lines[2:] if t["stereo_ir"]["fleet_est"] and t["omni_ir"]["fleet_est"]]
+    assert len(agree) > 100 and np.mean(agree) > 0.95  # 113 of 118 ticks
 
 
 def test_tree_command_shows_the_fleet_branch_only_for_a_fleet():

@@ -110,21 +110,21 @@ def test_first_trial_draws_fresh_stances():
 
 @pytest.mark.slow
 def test_legs_stereo_and_map_over_stances():
-    """Over eight drawn stances (the static ranges only). Stereo from the legs' midpoint is four times better than
-    the paper's median of the features at every range (measured: 1.2 / 1.6 / 3.1 mm against 21.9 / 11.5 / 20.5),
-    and better than the O-D fusion (6.1 / 5.3 / 8.0). MAP beats both sensors at long range (2.5 mm), where the two
-    are within a factor 3; at close and medium range stereo is 4-8 times better than the O-D fusion, and MAP
-    follows it to within a tenth of a millimetre (1.23 and 1.53 mm) without a margin to call (over 24 stances the
-    two are equal to 0.01 mm)."""
+    """Over eight drawn stances (the static ranges only). Stereo from the legs' midpoint is over a hundred times
+    better than the paper's median of the features at close range and 25-30 times at medium and long range
+    (measured: 0.11 / 0.42 / 0.79 mm against 25.7 / 13.0 / 19.6), the O-D fusion 0.51 / 1.58 / 0.56 mm. MAP beats
+    both at medium and long range (0.37 and 0.48 mm); at close range stereo is five times better than the O-D
+    fusion, and MAP (0.15 mm) stays near it without beating it."""
     out = trials.run_trials(8, max_ticks=170, progress=False)
-    assert out["goals"]["map_below_both_long"]
-    long = out["ranges"]["long"]
-    assert long["map_wins"] >= 3 and long["map_mm"] < 0.9 * long["stereo_mm"]
+    assert out["goals"]["map_below_both_long"] and out["goals"]["map_below_both_medium"]
     for name in ("close", "medium", "long"):
         e = out["ranges"][name]
         assert e["n_trials"] >= 7
-        assert e["stereo_mm"] < 0.25 * e["stereo_features_mm"] and e["stereo_mm"] < e["od_fusion_mm"]
-        assert e["map_mm"] < e["od_fusion_mm"] and abs(e["map_mm"] - e["stereo_mm"]) < 0.1 * e["od_fusion_mm"]
+        assert e["stereo_mm"] < 0.1 * e["stereo_features_mm"]
+        assert e["map_mm"] < e["od_fusion_mm"] and e["map_mm"] < e["average_mm"]
+    close = out["ranges"]["close"]
+    assert close["stereo_mm"] < close["od_fusion_mm"]
+    assert close["map_mm"] - close["stereo_mm"] < 0.1 * close["od_fusion_mm"]
 
 
 def test_plot_shows_every_panel(tmp_path):
