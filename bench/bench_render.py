@@ -38,7 +38,7 @@ import numpy as np
 
 from bench.naive_raycast import camera_position, naive_render_camera
 from bench.results import write_json
-from sim_fixtures.scenario import Scenario, load_scenario, scenario_from_dict
+from sim_fixtures.scenario import Scenario, load_scenario, scenario_from_dict, with_column_supersample
 from sim_fixtures.simulator import Simulator
 
 BUDGET_MS = 1000.0 / 15.0  # one tick of a 15 Hz loop
@@ -298,19 +298,10 @@ def baseline(n_frames: int, fast_repeats: int = 5) -> dict:
     return out
 
 
-def _one_sample_per_column(sc):
-    """The scenario with every camera at one sample per pixel column: the naive cast is one ray per pixel."""
-    import dataclasses
-
-    robots = tuple(dataclasses.replace(r, cameras={k: dataclasses.replace(c, column_supersample=1)
-                                                   for k, c in r.cameras.items()}) for r in sc.robots)
-    return dataclasses.replace(sc, robots=robots)
-
-
 def agreement_checks(n_frames: int = 3) -> list[dict]:
     """Object-id agreement (no timing) on scenes the square baseline lacks: a person (sphere head), thermal
     stereo, many obstacles."""
-    tmf = _one_sample_per_column(load_scenario("tmf_two_robots"))
+    tmf = with_column_supersample(load_scenario("tmf_two_robots"), 1)  # the naive cast: one ray per pixel
     cases = [("tmf_two_robots ir_left", tmf, "stereo_ir", 0, 60, 60),
              ("square+40 left", square_with_obstacles(40), None, 0, 5, 30)]
     out = []

@@ -13,7 +13,6 @@ ring camera's azimuth supersampling costs per frame, on the TMF scenario's ring 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 from pathlib import Path
 
@@ -27,13 +26,10 @@ TURNS_DEG = (0.0, 30.0)
 
 def _simulator(supersample: int):
     from app.experiment_tmf import SCENARIO
-    from sim_fixtures.scenario import load_scenario
+    from sim_fixtures.scenario import load_scenario, with_column_supersample
     from sim_fixtures.simulator import Simulator
 
-    sc = load_scenario(SCENARIO)
-    robots = tuple(dataclasses.replace(r, cameras={k: dataclasses.replace(c, column_supersample=supersample)
-                                                   for k, c in r.cameras.items()}) for r in sc.robots)
-    return Simulator(dataclasses.replace(sc, robots=robots))
+    return Simulator(with_column_supersample(load_scenario(SCENARIO), supersample))
 
 
 def _bearing_error_deg(u: float, v: float, info, pose, x: float, y: float) -> float:

@@ -136,9 +136,10 @@ def _horizon_radius(info) -> float:
     return float(np.hypot(uv[0, 0] - info.cx, uv[0, 1] - info.cy))
 
 
-def _patch(image: np.ndarray, info, az_lo: float, az_hi: float, blur_px: float) -> tuple[_Patch, int] | None:
-    """The polar patch over the legs and the index of its lowest warm row; None where it leaves the ring."""
-    r_h = _horizon_radius(info)
+def _patch(image: np.ndarray, info, az_lo: float, az_hi: float, r_h: float,
+           blur_px: float) -> tuple[_Patch, int] | None:
+    """The polar patch over the legs (``r_h``: the horizon's ring radius) and the index of its lowest warm row; None
+    where it leaves the ring."""
     pad = math.radians(SIDE_PAD_DEG)
     a = np.arange(az_lo - pad, az_hi + pad, math.radians(STEP_DEG))
     r = np.arange(r_h - TOP_MARGIN_PX, 1.0, -ROW_PX)
@@ -187,7 +188,8 @@ def fit_ring_legs(image: np.ndarray, info, azimuth_range: tuple[float, float], b
     lo, hi = (float(v) for v in azimuth_range)
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise ValueError(f"azimuth_range must be two finite angles lo < hi, got {azimuth_range!r}")
-    got = _patch(np.asarray(image), info, lo, hi, blur_px)
+    r_h = _horizon_radius(info)
+    got = _patch(np.asarray(image), info, lo, hi, r_h, blur_px)
     if got is None:
         return None
     patch, apex_row = got
@@ -223,7 +225,7 @@ def fit_ring_legs(image: np.ndarray, info, azimuth_range: tuple[float, float], b
             or contrast <= 0 or rms > MAX_RMS_FRACTION * contrast):
         return None
     mid = axes.mean(axis=0)
-    hidden, sd = _hidden_far_leg(np.array([t1, t2]), np.array([d1, d2]), r, _horizon_radius(info))
+    hidden, sd = _hidden_far_leg(np.array([t1, t2]), np.array([d1, d2]), r, r_h)
     return RingLegsFit(azimuths_rad=np.array([t1, t2]), ranges_m=np.array([d1, d2]), radius_m=r,
                        centre_azimuth_rad=float(math.atan2(mid[1], mid[0])), centre_range_m=float(np.hypot(*mid)),
                        rms=rms, contrast=contrast, n_rows=int(patch.grey.shape[0]), far_hidden=hidden,

@@ -269,6 +269,15 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
     raise ScenarioError([f"no scenario file at {p} (shipped scenarios: {available})"], str(p))
 
 
+def with_column_supersample(scenario: Scenario, samples: int) -> Scenario:
+    """``scenario`` with every camera at ``samples`` per pixel column (see ``CameraSpec.column_supersample``)."""
+    import dataclasses
+
+    robots = tuple(dataclasses.replace(r, cameras={k: dataclasses.replace(c, column_supersample=int(samples))
+                                                   for k, c in r.cameras.items()}) for r in scenario.robots)
+    return dataclasses.replace(scenario, robots=robots)
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
     path = resolve_scenario_path(name_or_path)
     try:

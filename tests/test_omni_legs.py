@@ -53,19 +53,13 @@ def test_union_coverage_is_the_union_length(a0, w0, a1, w1):
 
 
 def _simulator(supersample: int | None = None):
-    """The TMF scenario's simulator; ``supersample``: the ring camera's azimuth supersampling instead of its own (4)."""
+    """The TMF scenario's simulator; ``supersample``: the cameras' column supersampling instead of their own (4)."""
     from app.experiment_tmf import SCENARIO
-    from sim_fixtures.scenario import load_scenario
+    from sim_fixtures.scenario import load_scenario, with_column_supersample
     from sim_fixtures.simulator import Simulator
 
     sc = load_scenario(SCENARIO)
-    if supersample is not None:
-        robots = tuple(
-            dataclasses.replace(r, cameras={k: dataclasses.replace(c, column_supersample=supersample)
-                                            for k, c in r.cameras.items()}) if "omni_ir" in r.cameras else r
-            for r in sc.robots)
-        sc = dataclasses.replace(sc, robots=robots)
-    return Simulator(sc)
+    return Simulator(sc if supersample is None else with_column_supersample(sc, supersample))
 
 
 @pytest.fixture(scope="module")

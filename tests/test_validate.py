@@ -602,19 +602,16 @@ def test_column_supersample_must_be_a_small_whole_number(value):
 def test_column_supersample_changes_the_ring_image_at_edges_only():
     """Supersampling averages each column's samples: the ring image keeps its size and differs from one sample per
     column only where an edge crosses a column (the person, the robot, the walls' corners)."""
-    import dataclasses
 
     import numpy as np
 
-    from sim_fixtures.scenario import load_scenario
+    from sim_fixtures.scenario import load_scenario, with_column_supersample
     from sim_fixtures.simulator import Simulator
 
     sc = load_scenario("tmf_two_robots")
 
     def ring(k: int) -> np.ndarray:
-        robots = tuple(dataclasses.replace(r, cameras={n: dataclasses.replace(c, column_supersample=k)
-                                                       for n, c in r.cameras.items()}) for r in sc.robots)
-        return Simulator(dataclasses.replace(sc, robots=robots)).reset()["omni_ir"].images["omni"]
+        return Simulator(with_column_supersample(sc, k)).reset()["omni_ir"].images["omni"]
 
     one, four = ring(1), ring(4)
     assert one.shape == four.shape
