@@ -19,8 +19,9 @@ on ``ir_left``, ``ir_right`` and the ring image:
    edge, 32 mm behind the body's centre;
 2. **O-D + perspective fusion**: the O-D ray through the person's centre in the ring-image box and the
    ``ir_left`` ray through the person's centre in its box (``ir_left``: the legs' midpoint from the left image
-   alone, :func:`perception.stereo_legs.centre_bearing`, where stereo found the legs, ``LEFT_CENTRE``; else the
-   centre of the warm, Otsu pixels. Ring image: the midpoint of two legs fitted to it below the horizon,
+   alone, :func:`perception.stereo_legs.left_centre_bearing`, wherever the left image shows two legs, stereo fit or
+   not: in the occlusion the pole hides a leg from ``ir_right`` only, ``LEFT_CENTRE``; else the centre of the warm,
+   Otsu pixels. Ring image: the midpoint of two legs fitted to it below the horizon,
    :func:`ring_centre` and :mod:`perception.omni_legs`, ``RING_CENTRE``; the middle of the legs' azimuths was
    0.2-0.3 degrees off, 5-7 mm of O-D fusion error, the ring box's own centre up to ~4 degrees and the warm
    pixels' median azimuth 0.6 degrees; ``CENTRE_METHOD = "box"`` restores the plain box centres),
@@ -50,8 +51,8 @@ on ``ir_left``, ``ir_right`` and the ring image:
    The scenario's thermal cameras integrate light over each pixel column (``column_supersample = 4``), so both
    estimators resolve edges within a pixel: in the scenario as written stereo is 0.07 / 0.37 / 1.18 mm off at
    close / medium / long range and the O-D fusion 0.18 / 5.6 / 1.03 mm (at medium range the farther leg hides
-   from the ring camera). MAP beats both at medium and long range (0.17 and 0.62 mm); at close range the two err
-   on the same side in depth and MAP (0.10 mm) stays between them: no convex blend of two errors of one sign beats
+   from the ring camera). MAP beats both at medium and long range (0.21 and 0.56 mm); at close range the two err
+   on the same side in depth and MAP (0.09 mm) stays between them: no convex blend of two errors of one sign beats
    the better one.
 
    One run is one stance: every estimator measures a body point, not the body's centre, so its error is
@@ -64,9 +65,14 @@ nothing) and ``n_od`` = the minimum-eigenvalue features (``cv2.goodFeaturesToTra
 settings and warm-pixel mask as the stereo module) in the ring-image detection box (0 without one).
 The window slides over every tick (15 ticks = 1.5 s), so during the occlusion it holds the occlusion's
 own counts. The weighted position multiplies each count weight by the sensor's share in that tick's MAP
-fusion and renormalises (:meth:`perception.reliability.ReliabilityWeights.scaled`; the paper: "the MAP
-estimation will also be proportionally applied to the visual weighted target position"); the counts alone
-(``weighted_eq6``) give stereo 28 % where it ranges 5 times worse than the O-D fusion.
+fusion and renormalises (the paper: "the MAP estimation will also be proportionally applied to the visual weighted
+target position"), the share per direction: the sensor's MAP gain matrix
+(:meth:`perception.reliability.ReliabilityWeights.weighted_gains`, ``WEIGHTED_GAINS``; the paper's MAP is per
+axis), so stereo counts across its line of sight, not along it, where it ranges worst; the counts alone
+(``weighted_eq6``) give stereo 28 % where it ranges 5 times worse than the O-D fusion. In the occlusion the pole
+hides one leg from ``ir_right``: stereo ranges the leg it still sees and places the other by its left-image width
+(``StereoConfig.legs_one_range``), and the ``ir_left`` ray still goes through the legs' midpoint from the left image
+alone.
 
 Geometry: the robots are static, calibrated rigs in the paper, so the simulator's ground-truth
 robot poses (``bundle.truth.robot_pose``) place the cameras. The distance is measured on the ground
@@ -101,7 +107,7 @@ from perception.frames import box_pixels
 from perception.fusion import MapFuser, SensorAccuracy, SensorEstimate, covariance_intersection, nees
 from perception.omni_legs import fit_ring_legs
 from perception.reliability import ReliabilityWeights
-from perception.stereo_legs import centre_bearing
+from perception.stereo_legs import centre_bearing, left_centre_bearing
 from perception.stereo_thermal import StereoConfig, locate_person
 from perception.triangulation import pixel_ray, triangulate
 
@@ -124,8 +130,8 @@ LEFT_CENTRE = "legs"  # ir_left's ray: "legs", through the legs' midpoint where 
 # shares the O-D ray with the O-D fusion, so its error is correlated with it, while MapFuser assumes independent
 # sensors. With it the two O-D triangulations are first merged by covariance intersection (consistent for any
 # correlation), then MAP-fused with stereo. Its ir_right ray goes through the warm pixels' centre (only ir_left's
-# through the legs' midpoint), so the full run with it gives MAP close 4.3, medium 3.0, long 0.78 mm (without: 0.10 /
-# 0.17 / 0.62).
+# through the legs' midpoint), so the full run with it gives MAP close 4.5, medium 3.2, long 0.98 mm (without: 0.09 /
+# 0.21 / 0.56).
 USE_OD_RIGHT = False
 OD_PAIR_CI = True
 # MapFuser blend 0 and no CovarianceScale: with two sources, neither learner can tell which one is wrong. The
@@ -146,7 +152,7 @@ STEREO_CENTRE = "legs"
 @dataclass(frozen=True)
 class NoiseModel:
     """The estimators' noise models. Calibrated once against the simulator's truth, on stances that the evaluation
-    never uses (``experiment tmf --calibrate``: trials 1000-1007), as a lab would with motion capture; the fusion
+    never uses (``experiment tmf --calibrate``: trials 1000-1015), as a lab would with motion capture; the fusion
     itself never sees the truth.
 
     ``ray_sigma_px``: the person-centre noise of the perspective (``ir_left``) ray's pixel, on each image axis.
@@ -156,18 +162,21 @@ class NoiseModel:
     median and the body's centre, along and across the line of sight (see :func:`_stereo_cov`).
     ``legs_disparity_px`` / ``legs_column_px``: the legs' midpoint's disparity and column noise (the silhouette edges'
     sub-pixel error: thresholding, rendering), which eq. 3 turns into ``z^2 / (f B)`` and ``z / f`` metres.
+    ``legs_width_px``: the sd of a leg's left-image width; the ratio of the two legs' widths (at one radius, their
+    ranges' ratio) places a leg the right camera does not see (``StereoConfig.legs_one_range``).
     """
 
-    ray_sigma_px: float = 0.077
-    ring_sigma_px: float = 0.065
-    stereo_body_depth_m: float = 0.0085
-    stereo_body_lateral_m: float = 0.0134
-    legs_disparity_px: float = 0.060
-    legs_column_px: float = 0.049
+    ray_sigma_px: float = 0.0657
+    ring_sigma_px: float = 0.0641
+    stereo_body_depth_m: float = 0.0075
+    stereo_body_lateral_m: float = 0.0240
+    legs_disparity_px: float = 0.0528
+    legs_column_px: float = 0.0456
+    legs_width_px: float = 0.0961
 
     def __post_init__(self) -> None:
         for name in ("ray_sigma_px", "ring_sigma_px", "stereo_body_depth_m", "stereo_body_lateral_m",
-                     "legs_disparity_px", "legs_column_px"):
+                     "legs_disparity_px", "legs_column_px", "legs_width_px"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ValueError(f"NoiseModel.{name} must be a finite number >= 0, got {v!r}")
@@ -185,6 +194,12 @@ MIN_RELIABILITY = 1e-3  # a weight of 0 would make the covariance infinite
 # legs' midpoint does not rest on them (at 0.76 m a person shows the stereo pair five corners or fewer, and their
 # weight made MAP follow the O-D fusion, four times worse there). True powers the legs' stereo too.
 LEGS_RELIABILITY = False
+
+# The weighted position multiplies each sensor's eq. 6 count weight by its MAP share per direction (its gain matrix,
+# perception.reliability.ReliabilityWeights.weighted_gains; the paper's MAP is per axis), not by half the gain's trace:
+# a scalar share gave stereo in the occlusion as much say along its line of sight, where one pixel of disparity is
+# 40 mm at 2.9 m, as across it. False: the scalar shares.
+WEIGHTED_GAINS = True
 
 # Paper numbers, copied from the text of 000_47c1b75c9cf496a4.txt.
 PAPER: dict[str, Any] = {
@@ -390,22 +405,47 @@ def _pixel_of(xy, pose, info) -> np.ndarray:
     return uv[0]
 
 
-def _stereo_parts(res, info, baseline_m: float, method: str | None = None) -> tuple[float, float]:
+def _one_range_sd(legs, width_px: float) -> float:
+    """The legs' midpoint's extra depth sd (metres) where the right image ranged one leg only: the hidden leg's range
+    is the ranged one's times the ratio of their left-image widths, each known to ``width_px``, and the midpoint
+    moves by half of its error. The widths' errors are not the edges' noise (hundredths of a pixel) but their
+    biases, a tenth of a pixel or more that differs between the legs (texture, what is behind each edge)."""
+    if all(legs.ranged):
+        return 0.0
+    hidden = 0 if not legs.ranged[0] else 1
+    ratio_sd = width_px * float(np.sqrt(np.sum(1.0 / np.square(np.asarray(legs.widths_px, float)))))
+    return 0.5 * float(np.hypot(*legs.axes_xz[hidden])) * ratio_sd
+
+
+def _stereo_parts(res, info, baseline_m: float, method: str | None = None,
+                  noise: NoiseModel | None = None) -> tuple[float, float]:
     """(depth sd, lateral sd) in metres of the stereo point's own measured noise. ``method`` ("features" or "legs",
     default ``res.centre_method``): the features' disparity noise and the inliers' spreads, or the legs' edges'
-    spread over the rows (the standard error of their medians)."""
+    spread over the rows (the standard error of their medians), with :func:`_one_range_sd` where the right image
+    ranged one leg only (``noise``: its width noise, default :class:`NoiseModel`'s)."""
     method = res.centre_method if method is None else method
     if method == "legs":
         z = float(res.legs.centre_xz[1])
         se_px = 1.2533 * res.legs.edge_sd_px / math.sqrt(res.legs.n_rows)
-        return z * z / (info.fx * baseline_m) * math.sqrt(2.0) * se_px, z / info.fx * se_px
+        one = _one_range_sd(res.legs, (NoiseModel() if noise is None else noise).legs_width_px)
+        los = math.cos(_stereo_bearing(res, method))  # a disparity error moves the point along its line of sight
+        return math.hypot(z * z / (info.fx * baseline_m) * math.sqrt(2.0) * se_px / los, one), z / info.fx * se_px
     z = float(res.features_point_cam[2]) if res.features_point_cam is not None else float(res.depth_m)
     s_depth = math.hypot(z * z / (info.fx * baseline_m) * STEREO_DISPARITY_SIGMA_PX, res.depth_spread_m or 0.0)
     cols = np.asarray(res.points_left, float).reshape(-1, 2)[np.asarray(res.inliers, bool), 0]
     spread_px = 0.0
     if len(cols):
         spread_px = 1.2533 * 1.4826 * float(np.median(np.abs(cols - np.median(cols))))
-    return s_depth, z / info.fx * math.hypot(STEREO_LATERAL_FLOOR_PX, spread_px)
+    return s_depth / math.cos(_stereo_bearing(res, method)), z / info.fx * math.hypot(STEREO_LATERAL_FLOOR_PX,
+                                                                                    spread_px)
+
+
+def _stereo_bearing(res, method: str) -> float:
+    """The bearing (radians, ``atan2(x, z)``, x right) of the stereo point of ``method`` in the left optical frame:
+    its covariance's depth axis is its line of sight, not the optical axis (the person is up to 16 degrees off it
+    here)."""
+    p = res.point_cam if method == res.centre_method else res.features_point_cam
+    return math.atan2(float(p[0]), float(p[2]))
 
 
 def _stereo_model_scale(res, info, baseline_m: float, method: str | None = None) -> tuple[float, float]:
@@ -414,7 +454,7 @@ def _stereo_model_scale(res, info, baseline_m: float, method: str | None = None)
     method = res.centre_method if method is None else method
     if method == "legs":
         z = float(res.legs.centre_xz[1])
-        return z * z / (info.fx * baseline_m), z / info.fx
+        return z * z / (info.fx * baseline_m) / math.cos(_stereo_bearing(res, method)), z / info.fx
     return 1.0, 1.0
 
 
@@ -424,15 +464,17 @@ def _stereo_terms(noise: NoiseModel, method: str) -> tuple[float, float]:
     return noise.stereo_body_depth_m, noise.stereo_body_lateral_m
 
 
-def _view_rotation(pose, info) -> np.ndarray:
-    """World from the camera's ground-plane (depth, lateral) axes."""
-    th = float(pose[2]) + float(info.yaw_rad)
+def _view_rotation(pose, info, bearing: float = 0.0) -> np.ndarray:
+    """World from the ground-plane (depth, lateral) axes of the camera's line of sight at ``bearing`` (radians,
+    x right of the optical axis; 0: the optical axis)."""
+    th = float(pose[2]) + float(info.yaw_rad) - float(bearing)
     return np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
 
 
-def _stereo_cov(parts: tuple[float, float], model_sd: tuple[float, float], info, pose) -> np.ndarray:
+def _stereo_cov(parts: tuple[float, float], model_sd: tuple[float, float], info, pose,
+                bearing: float = 0.0) -> np.ndarray:
     """The stereo point's own noise (:func:`_stereo_parts`) plus the noise model's term (``model_sd``, metres:
-    :func:`_stereo_terms` times :func:`_stereo_model_scale`), on the camera's axes.
+    :func:`_stereo_terms` times :func:`_stereo_model_scale`), along and across its line of sight (``bearing``).
 
     Features: their spreads enter whole, not as standard errors (spread / sqrt(n)): the features are not independent
     draws around the person's axis but sit on a few body parts (the hip line or one leg's edges at close range, one
@@ -446,7 +488,7 @@ def _stereo_cov(parts: tuple[float, float], model_sd: tuple[float, float], info,
     """
     s_depth = math.hypot(parts[0], model_sd[0])
     s_lat = math.hypot(parts[1], model_sd[1])
-    r = _view_rotation(pose, info)
+    r = _view_rotation(pose, info, bearing)
     return r @ np.diag([s_depth**2 + COV_FLOOR_M2, s_lat**2 + COV_FLOOR_M2]) @ r.T
 
 
@@ -548,6 +590,7 @@ def run_experiment(
         covs: dict[str, np.ndarray] = {}
         n_stereo = 0
         row_cal: dict[str, Any] = {}
+        map_gains: dict[str, np.ndarray] = {}
         stereo_ok = False
         left_legs = None
         if d_left is not None:
@@ -561,17 +604,21 @@ def run_experiment(
                 if res.features_point_body is not None:  # None: too few features, the legs' midpoint alone
                     est["stereo_features"] = _world_of_body(pose_s, res.features_point_body)
                     methods.add("features")
-                noise_of = {m: (_stereo_parts(res, i_left, baseline, m), _stereo_model_scale(res, i_left, baseline, m))
-                            for m in methods}
+                noise_of = {m: (_stereo_parts(res, i_left, baseline, m, noise),
+                                _stereo_model_scale(res, i_left, baseline, m)) for m in methods}
                 parts, g = noise_of[res.centre_method]
                 b = _stereo_terms(noise, res.centre_method)
-                covs["stereo"] = _stereo_cov(parts, (b[0] * g[0], b[1] * g[1]), i_left, pose_s)
-                if keep_rows:  # calibration: per method, the error on the camera's axes, own variances, model scale
-                    keys = {"features": "stereo_features", res.centre_method: "stereo"}
+                covs["stereo"] = _stereo_cov(parts, (b[0] * g[0], b[1] * g[1]), i_left, pose_s,
+                                             _stereo_bearing(res, res.centre_method))
+                if keep_rows:  # calibration: per method, the error along and across the line of sight, own
+                    keys = {"features": "stereo_features", res.centre_method: "stereo"}  # variances, model scale
                     for method, key in ((m, keys[m]) for m in sorted(methods)):
-                        err = _view_rotation(pose_s, i_left).T @ (est[key] - true_xy)
+                        err = _view_rotation(pose_s, i_left, _stereo_bearing(res, method)).T @ (est[key] - true_xy)
                         pm, gm = noise_of[method]
                         row_cal[f"stereo_{method}"] = [float(err[0]), float(err[1]), pm[0] ** 2, pm[1] ** 2, *gm]
+                    if res.legs is not None and all(res.legs.ranged):  # the widths' ratio against the ranges'
+                        row_cal["legs_radii"] = [*(float(r) for r in res.legs.radii_m),
+                                                 *(float(w) for w in res.legs.widths_px)]
         n_od = 0
         if d_omni is not None:
             n_od = _od_features(bo.images["omni"], d_omni.box, cfg)
@@ -583,8 +630,11 @@ def run_experiment(
                 if d is None or (name == "od_right" and not use_od_right):
                     continue
                 up, vp = person_centre(bs.images[img], d.box, info)
-                if name == "od_fusion" and LEFT_CENTRE == "legs" and left_legs is not None:
-                    up = info.cx + info.fx * math.tan(centre_bearing(left_legs))
+                if name == "od_fusion" and LEFT_CENTRE == "legs":  # from the left image alone, stereo fit or not
+                    bearing = (centre_bearing(left_legs) if left_legs is not None else
+                               left_centre_bearing(bs.images[img], d.box, info.fx, info.cx))
+                    if bearing is not None:
+                        up = info.cx + info.fx * math.tan(bearing)
                 p = _intersect(uo, vo, i_omni, pose_o, up, vp, info, pose_s)
                 if p is None:
                     continue
@@ -611,6 +661,7 @@ def run_experiment(
             "vis_omni": _truth_vis(bo.truth, "omni"),
             "stereo_ok": stereo_ok,
             "stereo_centre": res.centre_method if stereo_ok else None,
+            "stereo_one_range": bool(stereo_ok and res.legs is not None and not all(res.legs.ranged)),
             "n_od": n_od,
             "n_stereo": n_stereo,
             "w_od": w_od,
@@ -635,6 +686,7 @@ def run_experiment(
                 est["map"] = np.asarray(fused.xy, float)
                 covs["map"] = np.asarray(fused.cov, float)
                 row["map_weights"] = fused.weights
+                map_gains = fused.gains
         if "stereo" in est or "od_fusion" in est:
             est["weighted_eq6"] = rel.weighted(est.get("od_fusion"), est.get("stereo"))
             weights = None
@@ -643,7 +695,11 @@ def run_experiment(
                 od_share = sum(max(shares.get(s, 0.0), 0.0) for s in ("od_fusion", "od"))
                 weights = rel.scaled(od_share, max(shares["stereo"], 0.0))
                 row["w_od_map"] = weights[0]
-            est["weighted"] = rel.weighted(est.get("od_fusion"), est.get("stereo"), weights=weights)
+            if weights is not None and WEIGHTED_GAINS:  # per direction: each sensor's MAP gain matrix
+                g_od = sum(map_gains[s] for s in ("od_fusion", "od") if s in map_gains)
+                est["weighted"] = rel.weighted_gains(est["od_fusion"], est["stereo"], g_od, map_gains["stereo"])
+            else:
+                est["weighted"] = rel.weighted(est.get("od_fusion"), est.get("stereo"), weights=weights)
         for name, p in est.items():
             row[f"{name}_signed_mm"] = (float(np.linalg.norm(p - cam_xy)) - true_d) * 1e3
             row[f"{name}_err_mm"] = abs(row[f"{name}_signed_mm"])
@@ -667,8 +723,13 @@ def run_experiment(
             and row["vis_omni"] >= OD_SEES_VISIBLE
             and ("stereo" in est or "od_fusion" in est)
         )
-        if keep_rows:
+        if keep_rows:  # and what the fusion saw, to study other fusions offline
             row["cal"] = row_cal
+            row["est"] = {n: [float(v) for v in p] for n, p in est.items()}
+            row["covs"] = {n: np.asarray(c, float).tolist() for n, c in covs.items()}
+            row["true_xy"], row["cam_xy"] = true_xy.tolist(), cam_xy.tolist()
+            row["view_th"] = float(pose_s[2]) + float(i_left.yaw_rad) - (
+                _stereo_bearing(res, res.centre_method) if stereo_ok else 0.0)
         rows.append(row)
         if progress and (k % 20 == 0 or k == n_ticks - 1):
             print(
@@ -715,6 +776,8 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
         "weighted_eq6_mm": _stat(occ, "weighted_eq6_err_mm"),
         "stereo_legs_fraction": _mean([1.0 if r.get("stereo_centre") == "legs" else 0.0 for r in occ
                                        if "stereo_err_mm" in r]),
+        "stereo_one_range_fraction": _mean([1.0 if r.get("stereo_one_range") else 0.0 for r in occ
+                                            if "stereo_err_mm" in r]),
         "n_stereo": sum(1 for r in occ if "stereo_err_mm" in r),
         "n_od_fusion": sum(1 for r in occ if "od_fusion_err_mm" in r),
         "n_weighted": sum(1 for r in occ if "weighted_err_mm" in r),
@@ -760,21 +823,24 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
             "MAP: MapFuser(map, average prior, blend 0) over each source's own covariance"
             + (", divided by its eq. 6 reliability weight" if use_reliability else "")
             + ("; third source O-D ray x ir_right ray" if use_od_right else ""),
-            f"noise model (calibrated on trials 1000-1007, never these ticks' truth): ray {noise.ray_sigma_px:g} px, "
+            f"noise model (calibrated on trials 1000-1015, never these ticks' truth): ray {noise.ray_sigma_px:g} px, "
             f"ring {noise.ring_sigma_px:g} px, "
             f"stereo body offset {noise.stereo_body_depth_m * 1e3:.1f} mm along the line of sight, "
             f"{noise.stereo_body_lateral_m * 1e3:.1f} mm across (features); legs' midpoint "
-            f"{noise.legs_disparity_px:g} px of disparity, {noise.legs_column_px:g} px of column noise",
+            f"{noise.legs_disparity_px:g} px of disparity, {noise.legs_column_px:g} px of column noise, "
+            f"{noise.legs_width_px:g} px on a leg's width (one leg hidden from ir_right)",
             f"stereo: the midpoint of the legs' axes from their silhouettes (StereoConfig(centre={STEREO_CENTRE!r})), "
             "else the paper's median of the matched features; stereo_features: the features' point on every "
             "stereo tick",
             "*_nees: mean NEES of the claimed (MAP: fused) covariance against the truth; 2 when honest",
-            "ray centres: warm-pixel (heat signature) centre inside each detection box; ring image: the middle of "
-            "the legs' azimuths (the warm pixels below the camera's horizon that hang from the torso)",
+            "ray centres: ir_left, the legs' midpoint from the left image alone where it shows two legs, else the "
+            "warm-pixel (heat signature) centre in the box; ring image: the midpoint of two cylinders fitted to the "
+            "legs below the camera's horizon",
             "n_od: min-eigenvalue features (goodFeaturesToTrack, warm mask) in the ring-image detection box",
             "weighted: the eq. 6 count weights times each sensor's share in that tick's MAP fusion, renormalised "
-            "(the paper's 'MAP estimation proportionally applied to the visual weighted target position'); "
-            "weighted_eq6: the count weights alone",
+            "(the paper's 'MAP estimation proportionally applied to the visual weighted target position'), "
+            + ("the share per direction (each sensor's MAP gain matrix); " if WEIGHTED_GAINS else "")
+            + "weighted_eq6: the count weights alone; mean_w_od_map: the scalar share (half the gain's trace)",
             "one run is one stance of the person: its errors are mostly fixed offsets; --trials N compares the "
             "methods over N drawn stances",
         ],
@@ -815,7 +881,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--calibrate",
         action="store_true",
-        help="fit the estimators' noise models (NoiseModel) against the truth on calibration stances 1000-1007 "
+        help="fit the estimators' noise models (NoiseModel) against the truth on calibration stances 1000-1015 "
         "and print them, with the NEES before and after",
     )
     parser.add_argument(

@@ -4,7 +4,7 @@ The covariances that MAP fuses are models: disparity and pixel noise propagated 
 stereo, the offset between the body part its features sit on and the body's centre. Their free parameters
 (:class:`app.experiment_tmf.NoiseModel`) are fitted here once against the simulator's truth so that each
 estimator's claimed covariance is honest (mean NEES at its dimension) over drawn stances, as a lab would fit them
-with motion capture. The calibration stances are trials 1000-1007 of :mod:`app.experiment_tmf_trials`, which the
+with motion capture. The calibration stances are trials 1000-1015 of :mod:`app.experiment_tmf_trials`, which the
 evaluation (trials 0 to N-1) never uses, and only the static ranges (the person standing at 762, 1300 and
 1701 mm). The fusion itself never sees the truth.
 
@@ -20,6 +20,10 @@ evaluation (trials 0 to N-1) never uses, and only the static ranges (the person 
   (:func:`app.experiment_tmf._stereo_model_scale`: 1 for the body offset, ``z^2 / (f B)`` and ``z / f`` for the
   legs' pixels); 0 when the own variance is honest already. Every stereo tick gives a features row; the ticks where
   the legs were found give a legs row too.
+* ``legs_width_px``: where stereo ranged both legs, each leg's radius is its range times the sine of its
+  left-image half-width; the legs have one radius, so the log of the two radii's ratio is the widths' ratio's error
+  (the ranges' own errors are a hundred times smaller), ``legs_width_px`` on each width: :func:`fit_width_px`. It
+  needs no truth.
 
 One model serves every range; the report shows the per-range fits too (the features' body offset is a close-range
 effect: 16 / 45 mm there, where the camera sees the body from the hips down, 0 at medium and long range).
@@ -36,7 +40,7 @@ from typing import Any
 import numpy as np
 from scipy import optimize
 
-CALIBRATION_TRIALS = tuple(range(1000, 1008))
+CALIBRATION_TRIALS = tuple(range(1000, 1016))
 CALIBRATION_TICKS = 170  # the three static ranges; the occlusion comes after
 
 
@@ -75,6 +79,17 @@ def ray_nees(rows, ring_sigma_px: float, ray_sigma_px: float) -> np.ndarray:
                         ray_sigma_px)
         out.append(float(row[:2] @ np.linalg.solve(c, row[:2])))
     return np.array(out)
+
+
+def fit_width_px(rows) -> float:
+    """A leg's width noise (pixels) from rows ``[r1, r2, w1, w2]`` of two legs both ranged by stereo (radii, metres;
+    left-image widths, pixels): the ``sigma`` with ``mean(log(r1 / r2)^2 / (sigma^2 (1/w1^2 + 1/w2^2))) = 1``,
+    floored at 0.001 px."""
+    r = np.asarray(rows, float).reshape(-1, 4)
+    if r.size == 0 or not np.all(np.isfinite(r)) or np.any(r <= 0):
+        raise ValueError(f"need at least one row of two finite, positive radii and widths, got shape {r.shape}")
+    g2 = 1.0 / r[:, 2] ** 2 + 1.0 / r[:, 3] ** 2
+    return max(float(np.sqrt(np.mean(np.square(np.log(r[:, 0] / r[:, 1])) / g2))), 1e-3)
 
 
 def fit_pixel_sigma(errors_px, spread_px=None) -> float:
@@ -120,6 +135,7 @@ def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, job
     st, lg = stereo_rows("stereo_features"), stereo_rows("stereo_legs")
     od = np.array([t["od_fusion"] for t in ticks], float).reshape(-1, 14)
     rays = np.array([t["od_rays"] for t in ticks], float).reshape(-1, 3)  # ring error, ring spread, left error (px)
+    radii = np.array([t["legs_radii"] for t in ticks if "legs_radii" in t], float).reshape(-1, 4)
     default = NoiseModel()
 
     def fit_axis(rows: np.ndarray, axis: int, fallback: float) -> float:
@@ -129,7 +145,8 @@ def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, job
                      stereo_body_depth_m=fit_axis(st, 0, default.stereo_body_depth_m),
                      stereo_body_lateral_m=fit_axis(st, 1, default.stereo_body_lateral_m),
                      legs_disparity_px=fit_axis(lg, 0, default.legs_disparity_px),
-                     legs_column_px=fit_axis(lg, 1, default.legs_column_px))
+                     legs_column_px=fit_axis(lg, 1, default.legs_column_px),
+                     legs_width_px=fit_width_px(radii) if len(radii) else default.legs_width_px)
 
     def stereo_nees(rows: np.ndarray, b_depth: float, b_lat: float) -> float | None:
         if not len(rows):
@@ -150,6 +167,7 @@ def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, job
     for name in ("close", "medium", "long"):
         sel = [i for i, t in enumerate(ticks) if t["range"] == name]
         sel_f, sel_l = stereo_rows("stereo_features", name), stereo_rows("stereo_legs", name)
+        sel_r = [t["legs_radii"] for t in ticks if t["range"] == name and "legs_radii" in t]
         ranges[name] = {"n": len(sel), "n_legs": len(sel_l), "n_features": len(sel_f),
                         "stereo_rms_depth_mm": rms_mm(sel_f, 0), "stereo_rms_lateral_mm": rms_mm(sel_f, 1),
                         "legs_rms_depth_mm": rms_mm(sel_l, 0), "legs_rms_lateral_mm": rms_mm(sel_l, 1),
@@ -157,6 +175,7 @@ def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, job
                         "stereo_body_lateral_m": fit_axis(sel_f, 1, math.nan) if len(sel_f) else None,
                         "legs_disparity_px": fit_axis(sel_l, 0, math.nan) if len(sel_l) else None,
                         "legs_column_px": fit_axis(sel_l, 1, math.nan) if len(sel_l) else None,
+                        "legs_width_px": fit_width_px(sel_r) if sel_r else None,
                         "ray_sigma_px": fit_pixel_sigma(rays[sel, 2]) if sel else None,
                         "ring_sigma_px": fit_pixel_sigma(rays[sel, 0], rays[sel, 1]) if sel else None,
                         "ring_hidden": float(np.mean(rays[sel, 1] > 0)) if sel else None}
@@ -186,6 +205,7 @@ def format_calibration(out: dict[str, Any]) -> str:
         f"  stereo_body_lateral_m = {f['stereo_body_lateral_m']:.4f}",
         f"  legs_disparity_px     = {f['legs_disparity_px']:.3f}",
         f"  legs_column_px        = {f['legs_column_px']:.3f}",
+        f"  legs_width_px         = {f['legs_width_px']:.3f}",
         "mean NEES (2 when honest; current defaults -> fit): stereo features "
         f"{_nees_pair(cur['stereo_features'], new['stereo_features'])}, stereo legs "
         f"{_nees_pair(cur['stereo_legs'], new['stereo_legs'])}, "

@@ -67,6 +67,10 @@ class FusedEstimate:
     weights: dict[str, float] = field(default_factory=dict)  # per source, sums to 1 over the sensors (+ prior)
     n: int = 0  # number of sensor estimates actually fused
     t: float = 0.0  # latest time stamp among the fused estimates
+    # per source its (2, 2) gain: xy = sum of gain @ estimate (the prior folded in), the gains sum to I; ``weights``
+    # is half each gain's trace, which drops the direction (a stereo estimate counts along its line of sight less
+    # than across it)
+    gains: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 # --------------------------------------------------------------------------------------------------------------------
@@ -570,16 +574,18 @@ class MapFuser:
             xy = np.einsum("kij,kj->i", gains, means)
 
         weights: dict[str, float] = {}
+        by_source: dict[str, np.ndarray] = {}
         tr = np.einsum("kii->k", gains) / 2.0
-        for src, wk in zip(sources, tr.tolist(), strict=True):
+        for src, wk, gk in zip(sources, tr.tolist(), gains, strict=True):
             weights[src] = weights.get(src, 0.0) + wk
+            by_source[src] = by_source.get(src, np.zeros((2, 2))) + gk
 
         if self.learn and k > 1:
             self._learn(sources, means, covs, gains, xy, cov)
             if self.scale is not None:
                 self.scale.update(sources, means, claimed)
         self.fused += 1
-        return FusedEstimate(xy=xy, cov=cov, weights=weights, n=k, t=max(float(e.t) for e in good))
+        return FusedEstimate(xy=xy, cov=cov, weights=weights, n=k, t=max(float(e.t) for e in good), gains=by_source)
 
     def _learn(self, sources, means, covs, gains, xy, cov) -> None:
         # residual r_k = x_k - x_f = (I - A_k) x_k - sum_{j != k} A_j x_j. Under the model its per-axis variance is

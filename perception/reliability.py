@@ -101,6 +101,38 @@ class ReliabilityWeights:
         w_od, w_s = self.weights if weights is None else _pair(weights)
         return w_od * od + w_s * s
 
+    def weighted_gains(self, est_od_xy, est_s_xy, gain_od, gain_s) -> np.ndarray:
+        """The matrix form of :meth:`scaled` and :meth:`weighted`: each sensor's MAP gain (its 2x2 share,
+        :attr:`perception.fusion.FusedEstimate.gains`) times its count weight, renormalised,
+        ``(w_OD G_OD + w_S G_S)^-1 (w_OD G_OD est_od + w_S G_S est_s)``.
+
+        The paper fuses per axis, so its MAP proportion is per axis too; a scalar share (half a gain's trace) would
+        give a stereo estimate as much say along its line of sight, where it ranges worst, as across it. Where the
+        weighted gains are singular (a sensor's count weight 0 and the other's gain singular) the scalar shares of
+        :meth:`scaled` are used.
+        """
+        od, s = _estimate(est_od_xy, "est_od_xy"), _estimate(est_s_xy, "est_s_xy")
+        if od.shape != (2,) or s.shape != (2,):
+            raise ValueError(f"weighted_gains needs two 2-D positions, got {od.shape} and {s.shape}")
+        g_od, g_s = _gain(gain_od, "gain_od"), _gain(gain_s, "gain_s")
+        w_od, w_s = self.weights
+        m_od, m_s = w_od * g_od, w_s * g_s
+        total = m_od + m_s
+        if abs(float(np.linalg.det(total))) <= 1e-12 * max(float(np.abs(total).max()), 1e-300) ** 2:
+            share = self.scaled(max(float(np.trace(g_od)) / 2, 0.0), max(float(np.trace(g_s)) / 2, 0.0))
+            return self.weighted(od, s, weights=share)
+        return np.linalg.solve(total, m_od @ od + m_s @ s)
+
+
+def _gain(x, name: str) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite 2x2 gain, got {x!r}") from None
+    if a.shape != (2, 2) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be a finite 2x2 gain, got {x!r}")
+    return a
+
 
 def _share(x, name: str) -> float:
     if isinstance(x, bool) or not isinstance(x, numbers.Real) or not np.isfinite(x) or x < 0:

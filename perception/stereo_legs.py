@@ -25,7 +25,7 @@ must be within ``tolerance`` of the disparity that range predicts. Frames are th
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -36,6 +36,9 @@ from perception.frames import box_pixels
 MAD_TO_SIGMA = 1.4826
 AREA_HALF_PX = 3  # an edge's area window: the crossing +-3 pixels (the blur of the edge must fit in it)
 AREA_LEVEL_PX = 3  # the cold level: the median of 3 pixels beyond the window
+# A leg's right-image width may differ from what its left-image width and range predict by this much (its edges'
+# noise is a few hundredths of a pixel); more, and an occluder's edge stands in for one of the leg's.
+WIDTH_TOLERANCE_PX = 1.0
 
 
 @dataclass(frozen=True)
@@ -46,7 +49,11 @@ class LegsFit:
     row_px: float  # median image row of the rows used (for the centre's height)
     n_rows: int  # rows with exactly two warm runs in the left image
     edge_sd_px: float  # largest per-row spread (1.4826 MAD) of a used edge column: the edges' own noise
-    n_right_edges: int  # right-image edges that fixed the ranges (2 to 4)
+    n_right_edges: int  # right-image edges that fixed the ranges (1 to 4)
+    # which legs the right image ranged; a leg it did not (occluded there) is placed by the ranged leg's radius and
+    # its own left-image angular width (both legs one radius)
+    ranged: tuple[bool, bool] = (True, True)
+    widths_px: np.ndarray = field(default_factory=lambda: np.zeros(2))  # (2,) each leg's left-image width
 
 
 def _runs(block: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -113,32 +120,32 @@ def _leg_range(phi: float, alpha: float, right_edges: dict[str, float], baseline
     return float(optimize.brentq(residual, lo_m, hi_m, xtol=1e-7))
 
 
-def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float, float], fx: float, cx: float,
-             baseline_m: float, range_hint_m: float, min_rows: int = 8, tolerance: float = 0.25,
-             min_width_px: int = 3) -> LegsFit | None:
-    """The two legs' axes inside ``box`` (left-image pixels) of a rectified, level pair; None when the box does not
-    show two legs in enough rows, or the right image does not show their edges near the hinted disparity.
+@dataclass(frozen=True)
+class _LeftEdges:
+    """The left image's legs: per used row (``rows``, image rows), each leg's rising and falling edge columns."""
 
-    Inputs are checked by the caller (:func:`perception.stereo_thermal.locate_person`): grey uint8 images of one
-    size, a finite box, positive ``fx``, ``baseline_m`` and ``range_hint_m``.
-    """
+    t: float  # the warm threshold (the same in both images)
+    rows: np.ndarray  # (n,) indices into ``ys``
+    ys: np.ndarray  # the rows below the box's middle
+    ll: np.ndarray  # (n, 2) each leg's left edge column
+    lr: np.ndarray  # (n, 2) each leg's right edge column
+
+
+def _left_edges(left: np.ndarray, box, min_rows: int, min_width_px: int) -> _LeftEdges | None:
+    """The rows below the box's middle that show exactly two whole warm runs (the legs) in the left image, with the
+    runs' sub-pixel edges; None when fewer than ``min_rows`` rows do."""
     w = left.shape[1]
     x0, y0, x1, y1 = box_pixels(box, w, left.shape[0])
     if x1 - x0 < 3 or y1 - y0 < 3:
         return None
     t_otsu, _ = cv2.threshold(left[y0:y1, x0:x1], 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
     t = float(t_otsu) + 0.5  # cv2.threshold keeps values > t_otsu: the crossing sits between the two levels
-    d0 = fx * baseline_m / range_hint_m
     margin = max(4, int(0.1 * (x1 - x0)))  # a detection box may cut a leg's outer edge
     lo_l, hi_l = max(x0 - margin, 0), min(x1 + margin, w)
-    lo_r = max(int(math.floor(x0 - d0 * (1 + tolerance))) - margin, 0)
-    hi_r = min(int(math.ceil(x1 - d0 * (1 - tolerance))) + margin, w)
-    if hi_r - lo_r < 3:
-        return None
     ys = np.arange((y0 + y1) // 2, y1)  # below the box's middle: the legs (the hips at about half the height)
-    img_l, img_r = left[ys].astype(np.float64), right[ys].astype(np.float64)
-    # left image: rows with exactly two warm runs, whole (off the window's sides), wide and apart enough for the
-    # edges' area windows
+    img_l = left[ys].astype(np.float64)
+    # rows with exactly two warm runs, whole (off the window's sides), wide and apart enough for the edges' area
+    # windows
     r, s0, e0 = _runs(img_l[:, lo_l:hi_l], t)
     two = np.flatnonzero(np.bincount(r, minlength=len(ys)) == 2)
     sel = np.isin(r, two)
@@ -152,6 +159,71 @@ def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float
         return None
     ll = _area_edges(img_l, np.repeat(rows, 2), s0.ravel(), t, True).reshape(-1, 2)  # (rows, leg)
     lr = _area_edges(img_l, np.repeat(rows, 2), e0.ravel(), t, False).reshape(-1, 2)
+    return _LeftEdges(t=t, rows=rows, ys=ys, ll=ll, lr=lr)
+
+
+def _leg_angles(ll: np.ndarray, lr: np.ndarray, fx: float, cx: float) -> tuple[np.ndarray, np.ndarray]:
+    """Each leg's bearing ``phi`` and angular half-width ``alpha`` from its edges' medians over the rows."""
+    b_l = np.arctan((np.median(ll, axis=0) - cx) / fx)
+    b_r = np.arctan((np.median(lr, axis=0) - cx) / fx)
+    return 0.5 * (b_l + b_r), 0.5 * (b_r - b_l)
+
+
+def _midpoint_bearing(phi: np.ndarray, sin_alpha: np.ndarray) -> float:
+    """The bearing of two legs' midpoint from their bearings and ``sin(alpha)``: with one radius for both, their
+    ranges are in the ratio ``1 / sin(alpha)``."""
+    scale = 1.0 / np.clip(sin_alpha, 1e-9, 1.0)
+    return float(math.atan2(float(np.sum(scale * np.sin(phi))), float(np.sum(scale * np.cos(phi)))))
+
+
+def left_centre_bearing(left: np.ndarray, box: tuple[float, float, float, float], fx: float, cx: float,
+                        min_rows: int = 8, min_width_px: int = 3) -> float | None:
+    """:func:`centre_bearing` from the left image alone, without a stereo fit: where the right camera does not show
+    the legs (occluded, cut by the image border) the left image still gives their midpoint's bearing. None when the
+    box does not show two legs in ``min_rows`` rows. Inputs as for :func:`fit_legs`."""
+    edges = _left_edges(left, box, min_rows, min_width_px)
+    if edges is None:
+        return None
+    ok = np.all(np.isfinite(edges.ll) & np.isfinite(edges.lr), axis=1)
+    if ok.sum() < min_rows:
+        return None
+    phi, alpha = _leg_angles(edges.ll[ok], edges.lr[ok], fx, cx)
+    if np.any(alpha <= 0):
+        return None
+    return _midpoint_bearing(phi, np.sin(alpha))
+
+
+def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float, float], fx: float, cx: float,
+             baseline_m: float, range_hint_m: float, min_rows: int = 8, tolerance: float = 0.25,
+             min_width_px: int = 3, width_tolerance_px: float = WIDTH_TOLERANCE_PX,
+             one_range: bool = True) -> LegsFit | None:
+    """The two legs' axes inside ``box`` (left-image pixels) of a rectified, level pair; None when the box does not
+    show two legs in enough rows, or the right image does not show their edges near the hinted disparity.
+
+    A leg that the right image shows at a width its left-image width and range rule out (by more than
+    ``width_tolerance_px``) is cut there by something in front of the right camera (a pole), and one of its edges is
+    the occluder's: its right edges are not used. With ``one_range``, one leg ranged by the right image is enough:
+    the other, hidden from the right camera, is placed along its left-image bearing at the range where it shows the
+    ranged leg's radius (``ranged`` says which), where both of the ranged leg's right edges show (its width vouches
+    for them); without it, both legs must be ranged.
+
+    Inputs are checked by the caller (:func:`perception.stereo_thermal.locate_person`): grey uint8 images of one
+    size, a finite box, positive ``fx``, ``baseline_m`` and ``range_hint_m``.
+    """
+    w = left.shape[1]
+    left_edges = _left_edges(left, box, min_rows, min_width_px)
+    if left_edges is None:
+        return None
+    t, ys, rows, ll, lr = left_edges.t, left_edges.ys, left_edges.rows, left_edges.ll, left_edges.lr
+    x0, _, x1, _ = box_pixels(box, w, left.shape[0])
+    d0 = fx * baseline_m / range_hint_m
+    margin = max(4, int(0.1 * (x1 - x0)))
+    lo_r = max(int(math.floor(x0 - d0 * (1 + tolerance))) - margin, 0)
+    hi_r = min(int(math.ceil(x1 - d0 * (1 - tolerance))) + margin, w)
+    if hi_r - lo_r < 3:
+        return None
+    img_r = right[ys].astype(np.float64)
+    clear = AREA_HALF_PX + AREA_LEVEL_PX + 1
     # right image: every whole run's edges in those rows, paired with a left edge when exactly one lies within
     # the tolerance of the hinted disparity (two candidates: ambiguous, neither is used)
     rr, s1, e1 = _runs(img_r[rows, lo_r:hi_r], t)
@@ -179,34 +251,61 @@ def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float
     edges = [{"ll": ll[ok_rows, i], "lr": lr[ok_rows, i], "left": pa[ok_rows, i][np.isfinite(pa[ok_rows, i])],
               "right": pb[ok_rows, i][np.isfinite(pb[ok_rows, i])]} for i in range(2)]
     rows = ys[rows[ok_rows]]
-    axes, radii, sds, n_right = [], [], [], 0
-    for leg in edges:
-        ul, ur = float(np.median(leg["ll"])), float(np.median(leg["lr"]))
+    phis, alphas = _leg_angles(ll[ok_rows], lr[ok_rows], fx, cx)
+    if np.any(alphas <= 0):
+        return None
+    ranges: list[float | None] = []
+    sds, n_right, n_edges = [], 0, []
+    for leg, phi, alpha in zip(edges, phis.tolist(), alphas.tolist(), strict=True):
+        for key in ("ll", "lr"):
+            sds.append(MAD_TO_SIGMA * float(np.median(np.abs(leg[key] - np.median(leg[key])))))
         right_edges = {s: float(np.median(leg[s])) for s in ("left", "right") if len(leg[s]) >= min_rows}
-        if not right_edges:
-            return None
-        for key in ("ll", "lr", *right_edges):
-            v = np.asarray(leg[key])
-            sds.append(MAD_TO_SIGMA * float(np.median(np.abs(v - np.median(v)))))
-        b_l, b_r = _bearing(ul, fx, cx), _bearing(ur, fx, cx)
-        phi, alpha = 0.5 * (b_l + b_r), 0.5 * (b_r - b_l)
-        d = _leg_range(phi, alpha, right_edges, baseline_m, fx, cx, 0.5 * range_hint_m, 2.0 * range_hint_m)
-        if d is None:
-            return None
-        axes.append([d * math.sin(phi), d * math.cos(phi)])
-        radii.append(d * math.sin(alpha))
-        n_right += len(right_edges)
-    axes_a = np.array(axes)
-    return LegsFit(axes_xz=axes_a, radii_m=np.array(radii), centre_xz=axes_a.mean(axis=0),
-                   row_px=float(np.median(rows)), n_rows=len(rows), edge_sd_px=float(max(sds)), n_right_edges=n_right)
+        d = _leg_range(phi, alpha, right_edges, baseline_m, fx, cx, 0.5 * range_hint_m, 2.0 * range_hint_m) \
+            if right_edges else None
+        if d is not None and len(right_edges) == 2 and \
+                _width_misfit_px(d, phi, alpha, right_edges, baseline_m, fx, cx) > width_tolerance_px:
+            d = None  # an occluder's edge stands in for one of the leg's
+        if d is not None:
+            for key in right_edges:
+                sds.append(MAD_TO_SIGMA * float(np.median(np.abs(leg[key] - np.median(leg[key])))))
+            n_right += len(right_edges)
+        ranges.append(d)
+        n_edges.append(len(right_edges) if d is not None else 0)
+    ranged = (ranges[0] is not None, ranges[1] is not None)
+    known = [d for d in ranges if d is not None]
+    # one leg's range stands for both only where its width vouches for it: both its right edges seen (one edge alone
+    # may be an occluder's, and nothing would tell)
+    if not known or (len(known) == 1 and (not one_range or max(n_edges) < 2)):
+        return None
+    if len(known) == 1:  # one radius for both legs: the hidden leg's range from its angular width
+        i = 0 if ranged[0] else 1
+        radius = known[0] * math.sin(float(alphas[i]))
+        ranges[1 - i] = radius / math.sin(float(alphas[1 - i]))
+    d_a = np.array(ranges, float)
+    axes_a = np.stack([d_a * np.sin(phis), d_a * np.cos(phis)], axis=1)
+    return LegsFit(axes_xz=axes_a, radii_m=d_a * np.sin(alphas), centre_xz=axes_a.mean(axis=0),
+                   row_px=float(np.median(rows)), n_rows=len(rows), edge_sd_px=float(max(sds)), n_right_edges=n_right,
+                   ranged=ranged, widths_px=fx * (np.tan(phis + alphas) - np.tan(phis - alphas)))
+
+
+def _width_misfit_px(d: float, phi: float, alpha: float, right_edges: dict[str, float], baseline_m: float,
+                     fx: float, cx: float) -> float:
+    """How far (right-image pixels) the leg's right-image width is from what a cylinder of the left image's
+    half-angle ``alpha`` at range ``d`` shows there."""
+    vx, vz = d * math.sin(phi) - baseline_m, d * math.cos(phi)
+    dist = math.hypot(vx, vz)
+    phi_r, alpha_r = math.atan2(vx, vz), math.asin(min(d * math.sin(alpha) / dist, 1.0))
+    width = right_edges["right"] - right_edges["left"]
+    predicted = fx * (math.tan(phi_r + alpha_r) - math.tan(phi_r - alpha_r))
+    return abs(width - predicted)
 
 
 def centre_bearing(fit: LegsFit) -> float:
     """The bearing (radians, ``atan2(x, z)`` in the left optical frame) of the legs' midpoint from the left image
     alone: each leg's bearing and angular half-width ``alpha`` are the left image's, and with one radius for both
     legs their ranges are in the ratio ``1 / sin(alpha)``, so the right image (the stereo range) is not needed. A ray
-    through it is independent of the stereo range's error, which is what a second sensor's ray must be."""
+    through it is independent of the stereo range's error, which is what a second sensor's ray must be.
+    :func:`left_centre_bearing` gives the same from the image, without a fit."""
     d = np.hypot(fit.axes_xz[:, 0], fit.axes_xz[:, 1])
     phi = np.arctan2(fit.axes_xz[:, 0], fit.axes_xz[:, 1])
-    scale = 1.0 / np.clip(fit.radii_m / d, 1e-9, 1.0)  # each leg's range over the common radius
-    return float(math.atan2(float(np.sum(scale * np.sin(phi))), float(np.sum(scale * np.cos(phi)))))
+    return _midpoint_bearing(phi, fit.radii_m / d)

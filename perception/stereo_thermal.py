@@ -18,8 +18,10 @@ the inliers. Features are taken on the warm (Otsu) pixels of the box: the person
 ``StereoConfig(centre="legs")`` then places the person at the midpoint of the two legs' axes, triangulated
 from their silhouettes (:mod:`perception.stereo_legs`), with the features' depth as the first range that pairs
 the two images' edges; where the box does not show two legs (one hidden behind the other, a cut leg, the
-right camera occluded) it keeps the features' median. The features' median is a body point, not the body's
-centre: on a turned person at 0.76 m they can all sit on the far leg's edge, 32 mm behind the centre.
+right camera occluded from both legs) it keeps the features' median; where the right camera sees one leg only,
+that leg's range and the other's left-image width place both (``legs_one_range``). The features' median is a body
+point, not the body's centre: on a turned person at 0.76 m they can all sit on the far leg's edge, 32 mm behind the
+centre.
 
 Frames: ``point_cam`` is in the left camera's optical frame (OpenCV: x right, y down, z forward =
 depth), like :mod:`perception.cameras`; ``point_body`` is the same point in the robot body frame
@@ -67,6 +69,9 @@ class StereoConfig:
     legs_tolerance: float = 0.25  # a right-image edge pairs within this fraction of the features' disparity
     legs_radius_m: tuple[float, float] = (0.02, 0.25)  # a leg's plausible radius
     legs_spacing_m: tuple[float, float] = (0.05, 1.0)  # plausible distance between the two legs' axes
+    # one leg ranged by the right image is enough (the other hidden from it, by a pole say): the hidden one is placed
+    # by its left-image width at the ranged leg's radius (perception.stereo_legs.fit_legs)
+    legs_one_range: bool = True
 
     def __post_init__(self) -> None:
         def need(ok: bool, msg: str) -> None:
@@ -101,6 +106,8 @@ class StereoConfig:
         need(self.mad_floor >= 0.0, f"mad_floor must be >= 0, got {self.mad_floor}")
         need(self.min_matches >= 1, f"min_matches must be >= 1, got {self.min_matches}")
         need(self.warm_dilate_px >= 0, f"warm_dilate_px must be >= 0, got {self.warm_dilate_px}")
+        need(isinstance(self.legs_one_range, bool),
+             f"legs_one_range must be True or False, got {self.legs_one_range!r}")
         need(self.centre in ("features", "legs"), f"centre must be 'features' or 'legs', got {self.centre!r}")
         need(self.legs_min_rows >= 1, f"legs_min_rows must be >= 1, got {self.legs_min_rows}")
         need(0.0 < self.legs_tolerance < 0.5, f"legs_tolerance must be in (0, 0.5) (two legs can be a baseline "
@@ -370,7 +377,7 @@ def _legs(left, right, box, info_left: CameraInfo, baseline_m: float, depth_hint
           cfg: StereoConfig) -> LegsFit | None:
     """The legs' fit when it is plausible (each radius and the axes' spacing within the config's bounds)."""
     fit = fit_legs(left, right, box, info_left.fx, info_left.cx, baseline_m, depth_hint, min_rows=cfg.legs_min_rows,
-                   tolerance=cfg.legs_tolerance)
+                   tolerance=cfg.legs_tolerance, one_range=cfg.legs_one_range)
     if fit is None:
         return None
     spacing = float(np.linalg.norm(fit.axes_xz[0] - fit.axes_xz[1]))

@@ -62,12 +62,12 @@ def test_long_and_medium_range_map(result):
     """The first 130 ticks hold the whole long and medium static phases (the full run's figures there)."""
     long, medium = result["ranges"]["long"], result["ranges"]["medium"]
     assert result["goals"]["map_below_both_long"] and result["goals"]["map_below_both_medium"]
-    assert long["map_mm"] < min(long["stereo_mm"], long["od_fusion_mm"])  # 0.62 against 1.18 and 1.03 mm
+    assert long["map_mm"] < min(long["stereo_mm"], long["od_fusion_mm"])  # 0.56 against 1.18 and 1.03 mm
     assert long["map_pos_mm"] < min(long["stereo_pos_mm"], long["od_fusion_pos_mm"])
     # the ring ray through the two fitted legs' midpoint (the middle of their azimuth range gave 5.9 mm at long
     # range, the silhouette's median azimuth 15.7): 1.0 mm. At medium range as written the hip line is along the
     # ring camera's line of sight, the farther leg hides behind the nearer one and the ray is 0.2 degrees off (5.6
-    # mm); the fit says so, its covariance grows by that spread, and MAP (0.17 mm) follows stereo (0.37 mm) and
+    # mm); the fit says so, its covariance grows by that spread, and MAP (0.21 mm) follows stereo (0.37 mm) and
     # still gains from the O-D fusion across it
     assert long["od_fusion_mm"] < 2.0 and medium["od_fusion_mm"] < 8.0
     assert medium["map_mm"] < medium["stereo_mm"] < medium["od_fusion_mm"]
@@ -81,7 +81,7 @@ def test_long_and_medium_range_map(result):
 def test_claimed_covariances_are_honest(result):
     """NEES (truth for scoring only): one stance's errors are a fixed offset, so one run's NEES is one draw of a
     chi-square with 2 degrees of freedom, not its mean; none is beyond its 98th percentile (7.8), and the fused MAP
-    covariance is not overconfident (the calibration makes the mean over its 8 stances 2)."""
+    covariance is not overconfident (the calibration makes the mean over its 16 stances 2)."""
     for name in ("long", "medium"):
         e = result["ranges"][name]
         assert e["od_fusion_nees"] < 7.8 and e["stereo_nees"] < 7.8  # long: 3.7 and 0.85
@@ -92,7 +92,7 @@ def test_claimed_covariances_are_honest(result):
 def test_full_run_close_range_and_occlusion(full):
     """Close range: stereo (the legs' midpoint, 0.07 mm; the paper's features 4.9 mm) and the O-D fusion (0.18 mm)
     err on the same side in depth in this stance, so no convex blend of the two beats stereo on the distance error;
-    MAP (0.10 mm) stays between them, nearer stereo."""
+    MAP (0.09 mm) stays between them, nearer stereo."""
     close = full["ranges"]["close"]
     assert close["n"] >= 40
     assert close["od_fusion_mm"] < 1.0  # 8.4 mm through the legs' azimuth middle, 19.7 with the silhouette's median
@@ -108,14 +108,17 @@ def test_full_run_close_range_and_occlusion(full):
     # Table V: the pole hides half of the person from ir_right; stereo features drop, the O-D weight rises
     occ = full["occlusion"]
     assert occ["n"] >= 100 and occ["both"]["n"] >= 100
-    # the O-D fusion (3.7 mm; 19.9 mm with the silhouette's median azimuth) is far below stereo (17 mm: the walking
-    # person shows two whole legs on 7 % of the ticks, the features' median on the rest), and the eq. 6 blend of the
-    # counts alone (6.5 mm) sits between them. Scaled by each sensor's MAP share (the paper's "MAP estimation
-    # proportionally applied"), the weighted position (3.8 mm) keeps stereo at 2 % and stays within 5 % of the O-D
-    # fusion: a sensor five times worse has almost nothing to add
-    assert occ["od_fusion_mm"] < 5.0
+    # the O-D fusion (1.46 mm: the ir_left ray through the legs' midpoint from the left image alone; 3.7 mm through
+    # the warm pixels' centre, 19.9 mm with the ring silhouette's median azimuth) is far below stereo (8.0 mm: the
+    # legs' midpoint on 64 % of the ticks, 58 % with one leg hidden from ir_right and placed by the widths' ratio,
+    # the features' median on the rest), and the eq. 6 blend of the counts alone (1.9 mm) sits between them.
+    # Scaled by each sensor's MAP gain per direction (the paper's "MAP estimation proportionally applied"), the
+    # weighted position (1.42 mm) takes stereo across its line of sight and beats the O-D fusion
+    assert occ["od_fusion_mm"] < 2.0
+    assert occ["stereo_one_range_fraction"] > 0.3 and occ["stereo_mm"] < occ["stereo_features_mm"]
     assert occ["weighted_eq6_mm"] < occ["stereo_mm"]
-    assert occ["weighted_mm"] <= 1.05 * occ["od_fusion_mm"] and occ["weighted_mm"] < occ["weighted_eq6_mm"]
+    assert occ["weighted_mm"] <= occ["od_fusion_mm"] and occ["weighted_mm"] < occ["weighted_eq6_mm"]
+    assert full["goals"]["weighted_at_or_below_better_single"]
     assert occ["avg_features_stereo"] < occ["avg_features_od"] and occ["mean_w_od"] > 0.6
     assert occ["mean_w_od_map"] > occ["mean_w_od"]
 
@@ -200,7 +203,7 @@ def test_od_right_merged_by_covariance_intersection():
     """With the O-D x ir_right triangulation as a third source (correlated with the O-D fusion through the shared
     O-D ray, so the two are merged by covariance intersection before MAP), MAP uses it at every range. Its ir_right
     ray goes through the warm pixels' centre (only ir_left's goes through the legs' midpoint), so it helps at long
-    range only (measured: 0.78 mm against 1.18 / 1.03) and hurts at close and medium range (4.3 and 3.0 mm): it
+    range only (measured: 0.98 mm against 1.18 / 1.03) and hurts at close and medium range (4.5 and 3.2 mm): it
     stays off by default."""
     from app.experiment_tmf import run_experiment
 
@@ -209,3 +212,38 @@ def test_od_right_merged_by_covariance_intersection():
     assert all(e["map_uses_od_right"] > 0 for e in out["ranges"].values())
     assert out["ranges"]["long"]["map_mm"] < min(out["ranges"]["long"]["stereo_mm"],
                                                  out["ranges"]["long"]["od_fusion_mm"])
+
+
+def test_stereo_covariance_lies_along_the_line_of_sight():
+    """A disparity error moves the stereo point along its ray, not along the optical axis: 16 degrees off the axis
+    (the occlusion here) the depth axis of the covariance is the line of sight."""
+    from perception.frames import CameraInfo
+
+    info = CameraInfo(name="ir_left", width=640, height=480, fx=686.0, fy=686.0, cx=319.5, cy=239.5,
+                      model="pinhole", yaw_rad=0.1)
+    pose = (1.0, 2.0, 0.3)
+    bearing = math.radians(16.0)  # to the right of the optical axis
+    cov = tmf._stereo_cov((0.004, 0.0002), (0.002, 0.0001), info, pose, bearing)
+    vals, vecs = np.linalg.eigh(cov)
+    along = vecs[:, 1]
+    th = 0.3 + 0.1 - bearing  # world angle of the line of sight (x right in the camera is to the robot's right)
+    assert abs(along @ np.array([math.cos(th), math.sin(th)])) == pytest.approx(1.0, abs=1e-9)
+    assert vals[1] == pytest.approx(0.004**2 + 0.002**2 + tmf.COV_FLOOR_M2)
+    on_axis = tmf._stereo_cov((0.004, 0.0002), (0.002, 0.0001), info, pose)
+    assert abs(np.linalg.eigh(on_axis)[1][:, 1] @ np.array([math.cos(0.4), math.sin(0.4)])) == pytest.approx(1.0)
+
+
+def test_one_range_depth_noise():
+    """Both legs ranged: nothing added. One: the hidden leg's range is the ranged one's times the widths' ratio, so
+    its noise is that ratio's, halved at the midpoint."""
+    from perception.stereo_legs import LegsFit
+
+    axes = np.array([[-0.1, 2.3], [0.1, 2.4]])
+    kw = dict(axes_xz=axes, radii_m=np.array([0.065, 0.065]), centre_xz=axes.mean(axis=0), row_px=300.0, n_rows=40,
+              edge_sd_px=0.05, n_right_edges=2, widths_px=np.array([38.8, 37.2]))
+    assert tmf._one_range_sd(LegsFit(**kw), 0.1) == 0.0
+    sd = tmf._one_range_sd(LegsFit(**{**kw, "ranged": (True, False)}), 0.1)
+    assert sd == pytest.approx(0.5 * float(np.hypot(0.1, 2.4)) * math.hypot(0.1 / 38.8, 0.1 / 37.2))
+    assert 1e-3 < sd < 1e-2  # millimetres at 2.4 m: the widths are ~38 px, each known to a tenth of a pixel
+    with pytest.raises(ValueError, match="legs_width_px"):
+        tmf.NoiseModel(legs_width_px=-0.01)

@@ -102,6 +102,21 @@ def test_noise_model_refuses_bad_values():
             tmf.NoiseModel(**kw)
 
 
+def test_width_noise_recovers_known_pixel_noise():
+    """Widths drawn with 0.12 px of noise at 30-120 px: the radii's log ratio gives the noise back."""
+    from app.experiment_tmf_calibrate import fit_width_px
+
+    rng = np.random.default_rng(3)
+    w = rng.uniform(30.0, 120.0, (4000, 2))
+    seen = w + rng.normal(0.0, 0.12, w.shape)
+    radii = 0.065 * seen / w  # one true radius; each seen width scales its leg's radius
+    assert fit_width_px(np.concatenate([radii, seen], axis=1)) == pytest.approx(0.12, rel=0.05)
+    assert fit_width_px([[0.065, 0.065, 40.0, 40.0]]) == 1e-3  # floored
+    for bad in ([], [[0.065, 0.0, 40.0, 40.0]], [[0.065, math.nan, 40.0, 40.0]]):
+        with pytest.raises(ValueError, match="radii"):
+            fit_width_px(bad)
+
+
 def test_cli_refuses_calibrate_with_trials(capsys):
     p = argparse.ArgumentParser()
     tmf.add_arguments(p)
@@ -123,6 +138,7 @@ def test_committed_noise_model_is_the_calibration():
     assert fit["stereo_body_lateral_m"] == pytest.approx(committed.stereo_body_lateral_m, abs=5e-5)
     assert fit["legs_disparity_px"] == pytest.approx(committed.legs_disparity_px, abs=5e-4)
     assert fit["legs_column_px"] == pytest.approx(committed.legs_column_px, abs=5e-4)
+    assert fit["legs_width_px"] == pytest.approx(committed.legs_width_px, abs=5e-4)
     for name in ("stereo_features", "stereo_legs"):
         assert out["mean_nees_fit"][name] == pytest.approx(2.0, abs=1e-3)
         assert out["mean_nees_current"][name] == pytest.approx(2.0, rel=0.02)

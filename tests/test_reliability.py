@@ -143,3 +143,50 @@ def test_scaled_weights_are_a_pair_on_the_simplex_ordered_like_the_shares(n_od, 
             assert w_od >= base_od - 1e-12
         elif a < b:
             assert w_od <= base_od + 1e-12
+
+
+def test_weighted_gains_is_the_scalar_rule_for_isotropic_gains_and_keeps_direction_otherwise():
+    rw = ReliabilityWeights(window=5)
+    rw.update(3, 1)  # w_OD = 0.75, w_S = 0.25
+    od, s = np.array([4.0, 0.0]), np.array([0.0, 8.0])
+    # gains that are multiples of I: the scalar shares of scaled(), exactly
+    iso = rw.weighted_gains(od, s, 0.8 * np.eye(2), 0.2 * np.eye(2))
+    assert np.allclose(iso, rw.weighted(od, s, weights=rw.scaled(0.8, 0.2)))
+    # stereo's gain all along y (its precise direction), none along x: x is the O-D fusion's alone, y a blend
+    out = rw.weighted_gains(od, s, np.diag([1.0, 0.5]), np.diag([0.0, 0.5]))
+    assert out[0] == pytest.approx(4.0)
+    assert out[1] == pytest.approx((0.75 * 0.5 * 0.0 + 0.25 * 0.5 * 8.0) / (0.75 * 0.5 + 0.25 * 0.5))
+    # singular weighted gains fall back to the scalar shares (half the traces)
+    rw.reset()
+    rw.update(0, 4)  # w_OD = 0
+    out = rw.weighted_gains(od, s, np.eye(2), np.diag([1.0, 0.0]))
+    assert np.allclose(out, rw.weighted(od, s, weights=rw.scaled(1.0, 0.5)))
+    for bad in (np.eye(3), np.full((2, 2), np.nan), "I"):
+        with pytest.raises(ValueError, match="gain_od"):
+            rw.weighted_gains(od, s, bad, np.eye(2))
+    with pytest.raises(ValueError, match="two 2-D positions"):
+        rw.weighted_gains([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], np.eye(2), np.eye(2))
+
+
+@settings(max_examples=100, deadline=None)
+@given(n_od=st.integers(1, 50), n_s=st.integers(1, 50), ca=st.floats(-1.0, 1.0), cb=st.floats(-1.0, 1.0),
+       la=st.floats(0.1, 10.0), lb=st.floats(0.1, 10.0))
+def test_weighted_gains_of_a_map_fusion_lie_between_the_two_estimates(n_od, n_s, ca, cb, la, lb):
+    """Property: with MAP gains of two sensors (positive-definite covariances), the weighted position is the MAP
+    position when the count weights are equal, and always a fixed point when both sensors agree."""
+    from perception.fusion import MapFuser, SensorEstimate
+
+    def cov(c, lam):
+        r = np.array([[np.cos(c), -np.sin(c)], [np.sin(c), np.cos(c)]])
+        return r @ np.diag([lam, 1.0]) @ r.T
+
+    fuser = MapFuser(mode="map", prior=None, blend=0.0, learn=False)
+    od, s = np.array([1.0, -2.0]), np.array([3.0, 0.5])
+    f = fuser.fuse([SensorEstimate("od", "thermal", od, cov(ca, la)), SensorEstimate("s", "thermal", s, cov(cb, lb))])
+    assert sum(f.gains.values()) == pytest.approx(np.eye(2))
+    assert f.weights["s"] == pytest.approx(np.trace(f.gains["s"]) / 2)
+    rw = ReliabilityWeights(window=3)
+    rw.update(5, 5)
+    assert rw.weighted_gains(od, s, f.gains["od"], f.gains["s"]) == pytest.approx(f.xy, abs=1e-9)
+    rw.update(n_od, n_s)
+    assert rw.weighted_gains(od, od, f.gains["od"], f.gains["s"]) == pytest.approx(od, abs=1e-9)

@@ -112,9 +112,9 @@ def test_first_trial_draws_fresh_stances():
 def test_legs_stereo_and_map_over_stances():
     """Over eight drawn stances (the static ranges only). Stereo from the legs' midpoint is over a hundred times
     better than the paper's median of the features at close range and 25-30 times at medium and long range
-    (measured: 0.11 / 0.42 / 0.79 mm against 25.7 / 13.0 / 19.6), the O-D fusion 0.51 / 1.58 / 0.56 mm. MAP beats
-    both at medium and long range (0.37 and 0.48 mm); at close range stereo is five times better than the O-D
-    fusion, and MAP (0.15 mm) stays near it without beating it."""
+    (measured: 0.12 / 0.42 / 0.79 mm against 25.7 / 13.0 / 19.6), the O-D fusion 0.51 / 1.58 / 0.56 mm. MAP beats
+    both at medium and long range (0.37 and 0.47 mm); at close range stereo is four times better than the O-D
+    fusion, and MAP (0.13 mm) stays near it without beating it."""
     out = trials.run_trials(8, max_ticks=170, progress=False)
     assert out["goals"]["map_below_both_long"] and out["goals"]["map_below_both_medium"]
     for name in ("close", "medium", "long"):

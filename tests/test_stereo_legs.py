@@ -146,7 +146,7 @@ def test_locate_person_legs_centre_and_fallback():
 
 @pytest.mark.parametrize("kw", [{"centre": "middle"}, {"legs_tolerance": 0.5}, {"legs_tolerance": 0.0},
                                 {"legs_min_rows": 0}, {"legs_radius_m": (0.2, 0.1)}, {"legs_spacing_m": (0.0, 1.0)},
-                                {"legs_radius_m": 0.1}])
+                                {"legs_radius_m": 0.1}, {"legs_one_range": 1}])
 def test_legs_config_validation(kw):
     with pytest.raises(ValueError, match="StereoConfig"):
         StereoConfig(**kw)
@@ -196,3 +196,54 @@ def test_centre_bearing_is_the_midpoints_from_angles_alone(x, z, psi, spacing, r
     scaled = LegsFit(axes_xz=axes * 1.7, radii_m=fit.radii_m * 1.7, centre_xz=fit.centre_xz * 1.7, row_px=0.0,
                      n_rows=10, edge_sd_px=0.1, n_right_edges=4)
     assert centre_bearing(scaled) == pytest.approx(centre_bearing(fit), abs=1e-9)  # no absolute range needed
+
+
+def _occlude(right: np.ndarray, u0: float, u1: float) -> np.ndarray:
+    """``right`` with a cold, near occluder (a pole) over columns ``u0`` to ``u1``: sharp, whole pixels."""
+    out = right.copy()
+    out[:, int(round(u0)):int(round(u1))] = int(COLD)
+    return out
+
+
+def _right_cols(leg, cam_x: float = B) -> tuple[float, float]:
+    x, z, r = leg
+    return CX + FX * (x - cam_x - r) / z, CX + FX * (x - cam_x + r) / z
+
+
+@pytest.mark.parametrize("hidden", ["edge", "whole"])
+def test_a_leg_occluded_in_the_right_image_is_placed_by_its_width(hidden):
+    """A pole in front of the right camera cuts (or hides) the right leg there: cut by 6 px, the pole's edge pairs as
+    the leg's (within the disparity tolerance) and the leg's width refuses it; the leg the right camera still sees
+    ranges both (one radius)."""
+    legs = [(-0.10, 2.30, 0.065), (0.09, 2.36, 0.065)]
+    left, right = _pair(legs)
+    u0, u1 = _right_cols(legs[1])
+    right = _occlude(right, u1 - 6.0 if hidden == "edge" else u0 - 8.0, u1 + 30.0)
+    fit = fit_legs(left, right, _box(legs), FX, CX, B, 2.3)
+    assert fit is not None and fit.ranged == (True, False)
+    want = np.array([[x, z] for x, z, _ in legs])
+    assert fit.centre_xz == pytest.approx(want.mean(axis=0), abs=3e-3)
+    assert fit.widths_px == pytest.approx([FX * 2 * r / z for _, z, r in legs], abs=0.3)  # near enough, off-axis
+    assert fit_legs(left, right, _box(legs), FX, CX, B, 2.3, one_range=False) is None
+    # without the width test the cut leg's pole edge would range it (and the fit be off by centimetres)
+    if hidden == "edge":
+        cut = fit_legs(left, right, _box(legs), FX, CX, B, 2.3, width_tolerance_px=1e9)
+        assert cut is not None and cut.ranged == (True, True)
+        assert np.linalg.norm(cut.centre_xz - want.mean(axis=0)) > 0.01
+
+
+def test_left_centre_bearing_needs_no_right_image():
+    from perception.stereo_legs import centre_bearing, left_centre_bearing
+
+    legs = [(-0.09, 1.72, 0.065), (0.09, 1.66, 0.065)]
+    left, right = _pair(legs)
+    fit = fit_legs(left, right, _box(legs), FX, CX, B, 1.7)
+    assert fit is not None
+    bearing = left_centre_bearing(left, _box(legs), FX, CX)
+    assert bearing == pytest.approx(centre_bearing(fit), abs=1e-12)
+    assert bearing == pytest.approx(0.0, abs=2e-4)  # the midpoint is on the optical axis
+    blank = np.full_like(right, int(COLD))  # the right camera sees nothing: no stereo fit, the bearing still
+    assert fit_legs(left, blank, _box(legs), FX, CX, B, 1.7) is None
+    assert left_centre_bearing(left, _box(legs), FX, CX) == pytest.approx(bearing)
+    one = [(0.0, 1.3, 0.065)]
+    assert left_centre_bearing(_render(one, 0.0), _box(one), FX, CX) is None  # one leg (the other behind it)
