@@ -103,10 +103,7 @@ def _leg_range(phi: float, alpha: float, right_edges: dict[str, float], baseline
     meas = {k: _bearing(u, fx, cx) for k, u in right_edges.items()}
 
     def residual(d: float) -> float:
-        cx_, cz = d * math.sin(phi), d * math.cos(phi)
-        vx, vz = cx_ - baseline_m, cz
-        dist = math.hypot(vx, vz)
-        phi_r, alpha_r = math.atan2(vx, vz), math.asin(min(d * math.sin(alpha) / dist, 1.0))
+        phi_r, alpha_r = _right_angles(d, phi, alpha, baseline_m)
         s = 0.0
         if "left" in meas:
             s += phi_r - alpha_r - meas["left"]
@@ -193,6 +190,17 @@ def left_centre_bearing(left: np.ndarray, box: tuple[float, float, float, float]
     return _midpoint_bearing(phi, np.sin(alpha))
 
 
+def _right_angles(d: float, phi: float, alpha: float, baseline_m: float) -> tuple[float, float]:
+    """The right camera's bearing and angular half-width of a cylinder at range ``d`` along the left camera's
+    ``phi`` that the left camera sees with half-width ``alpha``."""
+    vx, vz = d * math.sin(phi) - baseline_m, d * math.cos(phi)
+    return math.atan2(vx, vz), math.asin(min(d * math.sin(alpha) / math.hypot(vx, vz), 1.0))
+
+
+def _mad_sd(v: np.ndarray) -> float:
+    return MAD_TO_SIGMA * float(np.median(np.abs(v - np.median(v))))
+
+
 def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float, float], fx: float, cx: float,
              baseline_m: float, range_hint_m: float, min_rows: int = 8, tolerance: float = 0.25,
              min_width_px: int = 3, width_tolerance_px: float = WIDTH_TOLERANCE_PX,
@@ -257,8 +265,7 @@ def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float
     ranges: list[float | None] = []
     sds, n_right, n_edges = [], 0, []
     for leg, phi, alpha in zip(edges, phis.tolist(), alphas.tolist(), strict=True):
-        for key in ("ll", "lr"):
-            sds.append(MAD_TO_SIGMA * float(np.median(np.abs(leg[key] - np.median(leg[key])))))
+        sds += [_mad_sd(leg["ll"]), _mad_sd(leg["lr"])]
         right_edges = {s: float(np.median(leg[s])) for s in ("left", "right") if len(leg[s]) >= min_rows}
         d = _leg_range(phi, alpha, right_edges, baseline_m, fx, cx, 0.5 * range_hint_m, 2.0 * range_hint_m) \
             if right_edges else None
@@ -266,8 +273,7 @@ def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float
                 _width_misfit_px(d, phi, alpha, right_edges, baseline_m, fx, cx) > width_tolerance_px:
             d = None  # an occluder's edge stands in for one of the leg's
         if d is not None:
-            for key in right_edges:
-                sds.append(MAD_TO_SIGMA * float(np.median(np.abs(leg[key] - np.median(leg[key])))))
+            sds += [_mad_sd(leg[key]) for key in right_edges]
             n_right += len(right_edges)
         ranges.append(d)
         n_edges.append(len(right_edges) if d is not None else 0)
@@ -292,9 +298,7 @@ def _width_misfit_px(d: float, phi: float, alpha: float, right_edges: dict[str, 
                      fx: float, cx: float) -> float:
     """How far (right-image pixels) the leg's right-image width is from what a cylinder of the left image's
     half-angle ``alpha`` at range ``d`` shows there."""
-    vx, vz = d * math.sin(phi) - baseline_m, d * math.cos(phi)
-    dist = math.hypot(vx, vz)
-    phi_r, alpha_r = math.atan2(vx, vz), math.asin(min(d * math.sin(alpha) / dist, 1.0))
+    phi_r, alpha_r = _right_angles(d, phi, alpha, baseline_m)
     width = right_edges["right"] - right_edges["left"]
     predicted = fx * (math.tan(phi_r + alpha_r) - math.tan(phi_r - alpha_r))
     return abs(width - predicted)
