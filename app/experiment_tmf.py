@@ -72,7 +72,8 @@ axis), so stereo counts across its line of sight, not along it, where it ranges 
 (``weighted_eq6``) give stereo 28 % where it ranges 5 times worse than the O-D fusion. In the occlusion the pole
 hides one leg from ``ir_right``: stereo ranges the leg it still sees and places the other by its left-image width
 (``StereoConfig.legs_one_range``), and the ``ir_left`` ray still goes through the legs' midpoint from the left image
-alone.
+alone. Walking in, the pole can cut the one right edge that ranges a leg; the two legs' radii then disagree
+(:data:`perception.stereo_legs.RADIUS_TOLERANCE_PX`) and that leg is placed by its width too.
 
 Geometry: the robots are static, calibrated rigs in the paper, so the simulator's ground-truth
 robot poses (``bundle.truth.robot_pose``) place the cameras. The distance is measured on the ground

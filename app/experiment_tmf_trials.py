@@ -26,6 +26,7 @@ import numpy as np
 
 RANGE_METHODS = ("stereo_features", "stereo", "od_fusion", "average", "map")  # stereo_features: the paper's stereo
 OCCLUSION_METHODS = ("stereo_features", "stereo", "od_fusion", "weighted", "weighted_eq6")
+SIDE_METHODS = ("stereo_features",)  # reported beside, not compared by the goals
 DEFAULT_STANCE_SD_DEG = 15.0
 BOOTSTRAP = 2000
 
@@ -62,16 +63,33 @@ def _interval(values: np.ndarray, rng: np.random.Generator) -> list[float]:
     return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
 
 
-def _means(parts: list[dict[str, Any]], methods: tuple[str, ...], rng: np.random.Generator) -> tuple[dict, list]:
-    """Mean and interval per method over the trials' ``parts`` (one range or the occlusion) where every method
-    gave a figure; also returns those parts."""
-    used = [p for p in parts if p["n"] and all(p[f"{m}_mm"] is not None for m in methods)]
+def _means(parts: list[dict[str, Any]], methods: tuple[str, ...], rng: np.random.Generator,
+           side: tuple[str, ...] = SIDE_METHODS) -> tuple[dict, list]:
+    """Mean and interval per method over the trials' ``parts`` (one range or the occlusion) where every method the
+    goals compare gave a figure; also returns those parts. A ``side`` method (the paper's stereo: at close range a
+    person may show it too few features) is averaged over those of them where it gave one, with its own count
+    (``{m}_n_trials``): a figure the goals do not compare must not choose the trials they are judged on."""
+    compared = tuple(m for m in methods if m not in side)
+    used = [p for p in parts if p["n"] and all(p[f"{m}_mm"] is not None for m in compared)]
     entry: dict[str, Any] = {"n_trials": len(used), "n": int(sum(p["n"] for p in used))}
     for m in methods:
-        v = np.array([p[f"{m}_mm"] for p in used], float)
+        v = np.array([p[f"{m}_mm"] for p in used if p[f"{m}_mm"] is not None], float)
         entry[f"{m}_mm"] = float(v.mean()) if len(v) else None
         entry[f"{m}_ci95"] = _interval(v, rng) if len(v) else None
+        if m in side:
+            entry[f"{m}_n_trials"] = len(v)
     return entry, used
+
+
+def _margin(used: list[dict[str, Any]], entry: dict[str, Any], fused: str, rng: np.random.Generator) -> dict:
+    """How far ``fused`` is below the better single sensor on the means (``margin_mm``, > 0: below), with a paired
+    95 % bootstrap interval over the trials (each trial's own difference, so what the stances share cancels):
+    whether a goal met on the means is more than the draw of stances."""
+    if not used:
+        return {"margin_mm": None, "margin_ci95": None, "margin_vs": None}
+    better = min(("stereo", "od_fusion"), key=lambda m: entry[f"{m}_mm"])
+    d = np.array([p[f"{better}_mm"] - p[f"{fused}_mm"] for p in used], float)
+    return {"margin_mm": float(d.mean()), "margin_ci95": _interval(d, rng), "margin_vs": better}
 
 
 def summarise_trials(trials: list[dict], stance_sd_deg: float) -> dict:
@@ -81,9 +99,11 @@ def summarise_trials(trials: list[dict], stance_sd_deg: float) -> dict:
     for name in ("close", "medium", "long"):
         entry, used = _means([t["ranges"][name] for t in trials], RANGE_METHODS, rng)
         entry["map_wins"] = sum(1 for p in used if p["map_mm"] < min(p["stereo_mm"], p["od_fusion_mm"]))
+        entry.update(_margin(used, entry, "map", rng))
         ranges[name] = entry
     occlusion, used = _means([t["occlusion"] for t in trials], OCCLUSION_METHODS, rng)
     occlusion["weighted_wins"] = sum(1 for p in used if p["weighted_mm"] <= min(p["stereo_mm"], p["od_fusion_mm"]))
+    occlusion.update(_margin(used, occlusion, "weighted", rng))
     goals: dict[str, bool] = {}
     for name, e in ranges.items():
         if e["n_trials"]:
@@ -161,6 +181,14 @@ def _ci(e: dict, m: str) -> str:
     return f"{v:6.{nd}f} [{ci[0]:6.{nd}f},{ci[1]:6.{nd}f}]"
 
 
+def _margin_text(e: dict) -> str:
+    if e.get("margin_mm") is None:
+        return ""
+    lo, hi = e["margin_ci95"]
+    vs = "stereo" if e["margin_vs"] == "stereo" else "O-D fusion"
+    return f", {e['margin_mm']:+.3f} mm below {vs} [{lo:+.3f}, {hi:+.3f}]"
+
+
 def format_trials(out: dict) -> str:
     tr = out["trials"]
     lines = [
@@ -173,7 +201,12 @@ def format_trials(out: dict) -> str:
     for name in ("close", "medium", "long"):
         e = out["ranges"][name]
         lines.append(f"{name:8s} {e['n_trials']:6d} | " + " | ".join(_ci(e, m) for m in RANGE_METHODS)
-                     + f" | {e['map_wins']}/{e['n_trials']} trials")
+                     + f" | {e['map_wins']}/{e['n_trials']} trials" + _margin_text(e))
+    fewer = [f"{name} {e['stereo_features_n_trials']}/{e['n_trials']}" for name, e in out["ranges"].items()
+             if e.get("stereo_features_n_trials", e["n_trials"]) < e["n_trials"]]
+    if fewer:
+        lines.append("paper stereo over fewer trials (a person showing it too few features in the others): "
+                     + ", ".join(fewer))
     o = out["occlusion"]
     lines += [
         "",
@@ -182,7 +215,7 @@ def format_trials(out: dict) -> str:
                                                              ("O-D fusion", "od_fusion"),
                                                              ("weighted", "weighted"),
                                                              ("eq. 6 only", "weighted_eq6")))
-        + f"; weighted at or below both in {o['weighted_wins']}/{o['n_trials']} trials",
+        + f"; weighted at or below both in {o['weighted_wins']}/{o['n_trials']} trials" + _margin_text(o),
         "",
         "goals (on the means over trials): "
         + (", ".join(f"{k}={'met' if v else 'MISSED'}" for k, v in out["goals"].items()) or "n/a"),

@@ -39,6 +39,10 @@ AREA_LEVEL_PX = 3  # the cold level: the median of 3 pixels beyond the window
 # A leg's right-image width may differ from what its left-image width and range predict by this much (its edges'
 # noise is a few hundredths of a pixel); more, and an occluder's edge stands in for one of the leg's.
 WIDTH_TOLERANCE_PX = 1.0
+# Both legs have one radius: two ranged legs whose radii differ by more than this, as pixels of left-image width, have
+# one range wrong. A leg ranged by one right edge has no width check, and a pole cutting that edge moves it unseen (a
+# 1.7 px misfit, the leg 4 cm short, at 1.4 m); over 24 stances at the static ranges the misfit stays under 0.42 px.
+RADIUS_TOLERANCE_PX = 0.5
 
 
 @dataclass(frozen=True)
@@ -204,13 +208,16 @@ def _mad_sd(v: np.ndarray) -> float:
 def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float, float], fx: float, cx: float,
              baseline_m: float, range_hint_m: float, min_rows: int = 8, tolerance: float = 0.25,
              min_width_px: int = 3, width_tolerance_px: float = WIDTH_TOLERANCE_PX,
-             one_range: bool = True) -> LegsFit | None:
+             one_range: bool = True, radius_tolerance_px: float = RADIUS_TOLERANCE_PX) -> LegsFit | None:
     """The two legs' axes inside ``box`` (left-image pixels) of a rectified, level pair; None when the box does not
     show two legs in enough rows, or the right image does not show their edges near the hinted disparity.
 
     A leg that the right image shows at a width its left-image width and range rule out (by more than
     ``width_tolerance_px``) is cut there by something in front of the right camera (a pole), and one of its edges is
-    the occluder's: its right edges are not used. With ``one_range``, one leg ranged by the right image is enough:
+    the occluder's: its right edges are not used. Two ranged legs whose radii differ by more than
+    ``radius_tolerance_px`` (as left-image width) have one range wrong: the leg ranged by one right edge (no width
+    vouches for it) loses its range; where both were ranged by one edge, nothing tells which, and the fit is refused.
+    With ``one_range``, one leg ranged by the right image is enough:
     the other, hidden from the right camera, is placed along its left-image bearing at the range where it shows the
     ranged leg's radius (``ranged`` says which), where both of the ranged leg's right edges show (its width vouches
     for them); without it, both legs must be ranged.
@@ -263,7 +270,7 @@ def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float
     if np.any(alphas <= 0):
         return None
     ranges: list[float | None] = []
-    sds, n_right, n_edges = [], 0, []
+    sds, right_sds, n_edges = [], [], []
     for leg, phi, alpha in zip(edges, phis.tolist(), alphas.tolist(), strict=True):
         sds += [_mad_sd(leg["ll"]), _mad_sd(leg["lr"])]
         right_edges = {s: float(np.median(leg[s])) for s in ("left", "right") if len(leg[s]) >= min_rows}
@@ -272,11 +279,17 @@ def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float
         if d is not None and len(right_edges) == 2 and \
                 _width_misfit_px(d, phi, alpha, right_edges, baseline_m, fx, cx) > width_tolerance_px:
             d = None  # an occluder's edge stands in for one of the leg's
-        if d is not None:
-            sds += [_mad_sd(leg[key]) for key in right_edges]
-            n_right += len(right_edges)
+        right_sds.append([_mad_sd(leg[key]) for key in right_edges] if d is not None else [])
         ranges.append(d)
         n_edges.append(len(right_edges) if d is not None else 0)
+    if ranges[0] is not None and ranges[1] is not None and \
+            _radius_misfit_px(ranges, alphas, fx) > radius_tolerance_px and min(n_edges) < 2:
+        if max(n_edges) < 2:
+            return None  # both ranged by one edge: either may be the occluded one
+        unvouched = int(np.argmin(n_edges))
+        ranges[unvouched], n_edges[unvouched], right_sds[unvouched] = None, 0, []
+    sds += [sd for leg_sds in right_sds for sd in leg_sds]
+    n_right = sum(n_edges)
     ranged = (ranges[0] is not None, ranges[1] is not None)
     known = [d for d in ranges if d is not None]
     # one leg's range stands for both only where its width vouches for it: both its right edges seen (one edge alone
@@ -302,6 +315,13 @@ def _width_misfit_px(d: float, phi: float, alpha: float, right_edges: dict[str, 
     width = right_edges["right"] - right_edges["left"]
     predicted = fx * (math.tan(phi_r + alpha_r) - math.tan(phi_r - alpha_r))
     return abs(width - predicted)
+
+
+def _radius_misfit_px(ranges: list, alphas: np.ndarray, fx: float) -> float:
+    """How far (left-image pixels of width) two ranged legs' radii disagree: a leg's width scales with its radius at
+    its range, so the log of the radii's ratio times the mean width (``2 f tan(alpha)``, near enough)."""
+    radii = np.asarray(ranges, float) * np.sin(alphas)
+    return float(np.mean(2.0 * fx * np.tan(alphas)) * abs(math.log(radii[0] / radii[1])))
 
 
 def centre_bearing(fit: LegsFit) -> float:

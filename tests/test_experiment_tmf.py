@@ -109,11 +109,11 @@ def test_full_run_close_range_and_occlusion(full):
     occ = full["occlusion"]
     assert occ["n"] >= 100 and occ["both"]["n"] >= 100
     # the O-D fusion (1.46 mm: the ir_left ray through the legs' midpoint from the left image alone; 3.7 mm through
-    # the warm pixels' centre, 19.9 mm with the ring silhouette's median azimuth) is far below stereo (8.0 mm: the
-    # legs' midpoint on 64 % of the ticks, 58 % with one leg hidden from ir_right and placed by the widths' ratio,
+    # the warm pixels' centre, 19.9 mm with the ring silhouette's median azimuth) is far below stereo (8.2 mm: the
+    # legs' midpoint on 63 % of the ticks, 59 % with one leg hidden from ir_right and placed by the widths' ratio,
     # the features' median on the rest), and the eq. 6 blend of the counts alone (1.9 mm) sits between them.
     # Scaled by each sensor's MAP gain per direction (the paper's "MAP estimation proportionally applied"), the
-    # weighted position (1.42 mm) takes stereo across its line of sight and beats the O-D fusion
+    # weighted position (1.41 mm) takes stereo across its line of sight and beats the O-D fusion
     assert occ["od_fusion_mm"] < 2.0
     assert occ["stereo_one_range_fraction"] > 0.3 and occ["stereo_mm"] < occ["stereo_features_mm"]
     assert occ["weighted_eq6_mm"] < occ["stereo_mm"]

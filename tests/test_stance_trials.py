@@ -77,6 +77,12 @@ def test_summary_means_intervals_wins_and_goals():
     assert out["goals"] == {"map_below_both_close": True, "map_below_both_medium": True,
                             "weighted_at_or_below_better_single": True}
     assert out["occlusion"]["weighted_wins"] == 2
+    # paired margins below the better single sensor on the means: close, stereo (3.0) - MAP (2.0) per trial 3 and -1
+    assert close["margin_vs"] == "stereo" and close["margin_mm"] == pytest.approx(1.0)
+    assert close["margin_ci95"][0] == pytest.approx(-1.0) and close["margin_ci95"][1] == pytest.approx(3.0)
+    assert out["occlusion"]["margin_vs"] == "od_fusion" and out["occlusion"]["margin_mm"] == pytest.approx(2.0)
+    assert out["ranges"]["long"]["margin_mm"] is None
+    assert "+1.000 mm below stereo [-1.000, +3.000]" in trials.format_trials(out)
     worse = trials.summarise_trials([_fake(0, 4.0, 2.0, 3.0, 2.5, occ=(30.0, 8.0, 9.0, 12.0))], 15.0)
     assert worse["goals"]["map_below_both_close"] is False
     assert worse["goals"]["weighted_at_or_below_better_single"] is False
@@ -152,3 +158,17 @@ def test_cli_refuses_bad_trial_options(capsys):
     assert tmf.run(p.parse_args(["--plot", "out.png"])) == 2
     err = capsys.readouterr().err
     assert "--trials" in err and "expected a .png" in err and "--plot needs --trials" in err
+
+
+def test_a_missing_side_figure_does_not_drop_the_trial():
+    """The paper's stereo (the features' median) gives nothing where a close person shows too few features; the goals
+    compare stereo, the O-D fusion and MAP, so that trial still counts for them, and the paper's figure says over
+    how many trials it is."""
+    short = _fake(1, 2.0, 6.0, 4.0, 3.0)
+    short["ranges"]["close"]["stereo_features_mm"] = None
+    out = trials.summarise_trials([_fake(0, 4.0, 2.0, 3.0, 1.0), short], 15.0)
+    close = out["ranges"]["close"]
+    assert close["n_trials"] == 2 and close["stereo_mm"] == pytest.approx(3.0)
+    assert close["stereo_features_mm"] == pytest.approx(16.0) and close["stereo_features_n_trials"] == 1
+    assert out["ranges"]["medium"]["stereo_features_n_trials"] == 2
+    assert "paper stereo over fewer trials" in trials.format_trials(out) and "close 1/2" in trials.format_trials(out)

@@ -247,3 +247,37 @@ def test_left_centre_bearing_needs_no_right_image():
     assert left_centre_bearing(left, _box(legs), FX, CX) == pytest.approx(bearing)
     one = [(0.0, 1.3, 0.065)]
     assert left_centre_bearing(_render(one, 0.0), _box(one), FX, CX) is None  # one leg (the other behind it)
+
+
+def test_a_leg_ranged_by_one_occluded_edge_is_refused_by_the_radii():
+    """At close range the right camera loses the left leg's outer edge past its border, so one right edge ranges that
+    leg and no width can vouch for it; a pole cutting that edge by 3 px ranges the leg 2.6 cm short. Its radius then
+    disagrees with the other leg's (one radius for both), and the leg is placed by its width, as if hidden."""
+    legs = [(-0.094, 0.727, 0.065), (0.093, 0.799, 0.065)]
+    left, right = _pair(legs)
+    u1 = _right_cols(legs[0])[1]
+    right = _occlude(right, u1 - 3.0, u1 + 4.0)
+    want = np.array([[x, z] for x, z, _ in legs]).mean(axis=0)
+    fit = fit_legs(left, right, _box(legs), FX, CX, B, 0.79)
+    assert fit is not None and fit.ranged == (False, True) and fit.n_right_edges == 2
+    assert fit.centre_xz == pytest.approx(want, abs=5e-4)
+    trusting = fit_legs(left, right, _box(legs), FX, CX, B, 0.79, radius_tolerance_px=1e9)
+    assert trusting is not None and trusting.ranged == (True, True)
+    assert np.linalg.norm(trusting.centre_xz - want) > 0.01  # 13 mm
+    assert abs(math.log(trusting.radii_m[0] / trusting.radii_m[1])) > 0.01  # the radii tell
+    assert fit_legs(left, right, _box(legs), FX, CX, B, 0.79, one_range=False) is None
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(0.6, 4.0), st.floats(0.6, 4.0), st.floats(0.04, 0.09), st.floats(-0.05, 0.05))
+def test_radius_misfit_is_the_width_the_radii_differ_by(d0, d1, radius, rel):
+    """Equal radii at any two ranges agree (0 px); radii ``rel`` apart differ by about ``rel`` of the mean width."""
+    from perception.stereo_legs import _radius_misfit_px
+
+    alphas = np.arcsin(np.array([radius / d0, radius * (1.0 + rel) / d1]))
+    widths = 2.0 * FX * np.tan(alphas)
+    misfit = _radius_misfit_px([d0, d1], alphas, FX)
+    assert misfit == pytest.approx(_radius_misfit_px([d1, d0], alphas[::-1], FX))  # either leg first
+    assert misfit == pytest.approx(widths.mean() * abs(rel), rel=0.06, abs=1e-9)
+    same = np.arcsin(np.array([radius / d0, radius / d1]))
+    assert _radius_misfit_px([d0, d1], same, FX) == pytest.approx(0.0, abs=1e-9)
