@@ -1,17 +1,23 @@
 """Fleet transport between two processes on loopback: zenoh round trip (median, 99th percentile) and message
 rate, against the in-process bus measured in the same run.
 
-    python -m bench.bench_zenoh [--pings 500] [--burst 20000] [--json FILE]
+    python -m bench.bench_zenoh [--pings 500] [--burst 20000] [--departures 3] [--json FILE]
 
 The echo peer is a second Python process (``python -m bench.bench_zenoh --echo PORT``) that answers every
 estimate with one of its own, so a round trip is two encodes, two validated decodes and two hops.
 Messages are the fleet's real ones (``EstimateMessage`` with mean, covariance, ray and pose).
+
+Peer departure: how long a peer that closes takes to leave the other's alive set (against the zenoh round
+trip: its token should go at once), and one frozen with SIGSTOP (no goodbye; against the lease, 1 s, after
+which zenoh declares the link dead), each the median of ``--departures`` tries.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import socket
 import subprocess
 import sys
@@ -112,10 +118,61 @@ def _zenoh(pings: int, burst: int) -> dict:
             "receive_rate": received / t_all}
 
 
+def _wait(cond, timeout: float) -> bool:
+    deadline = time.perf_counter() + timeout
+    while not cond() and time.perf_counter() < deadline:
+        time.sleep(0.001)
+    return cond()
+
+
+def _departures(tries: int, lease_s: float = 1.0) -> dict:
+    """Seconds from a peer's close (two sessions in this process) and from its SIGSTOP (a second process) until
+    the watcher's alive set is empty; a try that never empties (10 leases) is left out and counted."""
+    from app.transport.zenoh_transport import ZenohTransport
+
+    closed, frozen, missed = [], [], 0
+    for _ in range(tries):
+        port = _free_port()
+        with ZenohTransport("watcher", listen=[f"tcp/127.0.0.1:{port}"], lease_s=lease_s) as w:
+            peer = ZenohTransport("leaving", connect=[f"tcp/127.0.0.1:{port}"], lease_s=lease_s)
+            if not _wait(lambda w=w: w.peers_alive() == {"leaving"}, 10.0):
+                peer.close()
+                raise RuntimeError("the closing peer never joined")
+            t0 = time.perf_counter()
+            peer.close()
+            if _wait(lambda w=w: not w.peers_alive(), 10 * lease_s):
+                closed.append(time.perf_counter() - t0)
+            else:
+                missed += 1
+    port = _free_port()
+    code = ("import time; from app.transport.zenoh_transport import ZenohTransport as Z; "
+            f"t = Z('frozen', listen=['tcp/127.0.0.1:{port}'], lease_s={lease_s}); print('ready', flush=True); "
+            "time.sleep(600)")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        with ZenohTransport("watcher", connect=[f"tcp/127.0.0.1:{port}"], lease_s=lease_s) as w:
+            for _ in range(tries):
+                if not _wait(lambda w=w: w.peers_alive() == {"frozen"}, 10.0):
+                    raise RuntimeError("the frozen peer never (re)joined")
+                os.kill(proc.pid, signal.SIGSTOP)
+                t0 = time.perf_counter()
+                if _wait(lambda w=w: not w.peers_alive(), 10 * lease_s):
+                    frozen.append(time.perf_counter() - t0)
+                else:
+                    missed += 1
+                os.kill(proc.pid, signal.SIGCONT)
+    finally:
+        proc.kill()
+        proc.wait(timeout=10)
+    return {"closed_s": closed, "frozen_s": frozen, "missed": missed, "lease_s": lease_s}
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--pings", type=int, default=500)
     p.add_argument("--burst", type=int, default=20_000)
+    p.add_argument("--departures", type=int, default=3, help="tries per departure kind (closed, frozen)")
     p.add_argument("--json", type=Path, metavar="FILE")
     p.add_argument("--echo", type=int, metavar="PORT", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
@@ -124,6 +181,9 @@ def main(argv: list[str] | None = None) -> int:
     base = np.array(_inprocess(args.pings)) * 1e3
     z = _zenoh(args.pings, args.burst)
     rt = np.array(z["rtts"]) * 1e3
+    dep = _departures(args.departures)
+    closed_ms = float(np.median(dep["closed_s"])) * 1e3 if dep["closed_s"] else float("nan")
+    frozen_ms = float(np.median(dep["frozen_s"])) * 1e3 if dep["frozen_s"] else float("nan")
     out = {
         "zenoh_rtt_ms_median": float(np.median(rt)), "zenoh_rtt_ms_p99": float(np.percentile(rt, 99)),
         "zenoh_pings_answered": len(rt), "pings": args.pings,
@@ -131,13 +191,20 @@ def main(argv: list[str] | None = None) -> int:
         "ratio_median": float(np.median(rt) / np.median(base)),
         "publish_msgs_per_s": z["publish_rate"], "received_msgs_per_s": z["receive_rate"],
         "burst_received": z["received"], "burst": z["burst"],
+        "closed_peer_gone_ms_median": closed_ms, "closed_gone_vs_rtt": closed_ms / float(np.median(rt)),
+        "frozen_peer_gone_ms_median": frozen_ms, "frozen_gone_vs_lease": frozen_ms / (1e3 * dep["lease_s"]),
+        "lease_s": dep["lease_s"], "departure_tries": args.departures, "departures_missed": dep["missed"],
     }
     print(f"fleet transport, two processes on loopback, {len(rt)}/{args.pings} pings answered:\n"
           f"  zenoh round trip  median {out['zenoh_rtt_ms_median']:.3f} ms, p99 {out['zenoh_rtt_ms_p99']:.3f} ms\n"
           f"  in-process bus    median {out['inprocess_rtt_ms_median']:.3f} ms, p99 "
           f"{out['inprocess_rtt_ms_p99']:.3f} ms (baseline, same run; zenoh {out['ratio_median']:.1f}x)\n"
           f"  rate: published {out['publish_msgs_per_s']:,.0f} msg/s; the other process validated "
-          f"{out['burst_received']}/{args.burst} = {out['received_msgs_per_s']:,.0f} msg/s")
+          f"{out['burst_received']}/{args.burst} = {out['received_msgs_per_s']:,.0f} msg/s\n"
+          f"  peer departure, median of {args.departures} tries each ({dep['missed']} never left):\n"
+          f"    closed peer gone after {closed_ms:.1f} ms ({out['closed_gone_vs_rtt']:.1f}x the zenoh round trip)\n"
+          f"    frozen peer gone after {frozen_ms:.0f} ms ({out['frozen_gone_vs_lease']:.2f}x its "
+          f"{dep['lease_s']:g} s lease)")
     write_json(args.json, out)
     return 0
 

@@ -303,17 +303,19 @@ def test_opencv_backend_without_the_tools_exits_2_with_the_message(tmp_path, mon
 
 def test_the_tool_runner_streams_lines_and_kills_at_the_deadline(tmp_path):
     """What the opencv backend relies on, with a real process in place of opencv_traincascade."""
+    import signal
     import time
 
     script = "echo '===== TRAINING 0-stage ====='; echo 'END>'; sleep 30; echo never"
     seen: list[str] = []
-    t0 = time.monotonic()
-    code, killed = tc.run_tool(["sh", "-c", script], tmp_path, tmp_path / "log.txt", t0 + 1.0, seen.append)
-    assert killed and code != 0 and time.monotonic() - t0 < 10
+    log = tmp_path / "log.txt"
+    code, killed = tc.run_tool(["sh", "-c", script], tmp_path, log, time.monotonic() + 1.0, seen.append)
+    assert killed and code == -signal.SIGKILL  # killed at the deadline, not left to finish its sleep
     assert "===== TRAINING 0-stage =====" in seen and "END>" in seen and "never" not in seen
-    code, killed = tc.run_tool(["sh", "-c", "echo done; exit 3"], tmp_path, tmp_path / "log.txt")
+    assert log.read_text().split() == ["=====", "TRAINING", "0-stage", "=====", "END>"]
+    code, killed = tc.run_tool(["sh", "-c", "echo done; exit 3"], tmp_path, log)
     assert (code, killed) == (3, False)
-    assert "done" in (tmp_path / "log.txt").read_text()
+    assert log.read_text().split()[-1] == "done" and "never" not in log.read_text()  # appended to the same log
 
 
 def test_bad_arguments_and_data_are_refused(tmp_path, capsys, rendered):

@@ -58,14 +58,21 @@ def test_two_processes_converge_on_the_same_fused_estimate_and_assignment(tmp_pa
     assert reports["omni_ir"]["estimate_coverage"] == 0.0 and reports["omni_ir"]["fleet"]["coverage"] > 0.5
 
 
-def test_a_frozen_zenoh_peer_drops_out_within_its_lease():
+def test_a_frozen_zenoh_peer_drops_out_and_rejoins_when_it_resumes():
     """A peer process that freezes (SIGSTOP: no goodbye, its socket stays open) leaves the alive set once its
-    lease runs out (the fleet behaviours then drop it from the fusion, see tests/test_fleet.py)."""
+    lease runs out (the fleet behaviours then drop it from the fusion, see tests/test_fleet.py), and is back in
+    it once it runs again. How soon it leaves, against the lease: ``python -m bench.bench_zenoh``."""
     import os
     import signal
     import time
 
     from app.transport.zenoh_transport import ZenohTransport
+
+    def wait_until(cond, timeout: float) -> bool:  # a guard against hanging, not a timing figure
+        deadline = time.monotonic() + timeout
+        while not cond() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        return cond()
 
     port, lease = _free_port(), 1.0
     code = ("import time; from app.transport.zenoh_transport import ZenohTransport as Z; "
@@ -75,17 +82,12 @@ def test_a_frozen_zenoh_peer_drops_out_within_its_lease():
     try:
         assert peer.stdout.readline().strip() == "ready"
         with ZenohTransport("watcher", connect=[f"tcp/127.0.0.1:{port}"], lease_s=lease) as w:
-            deadline = time.time() + 10
-            while w.peers_alive() != {"frozen"} and time.time() < deadline:
-                time.sleep(0.05)
-            assert w.peers_alive() == {"frozen"}
+            assert wait_until(lambda: w.peers_alive() == {"frozen"}, 10.0)
             os.kill(peer.pid, signal.SIGSTOP)
-            t0 = time.time()
-            while w.peers_alive() and time.time() - t0 < 5 * lease:
-                time.sleep(0.05)
-            gone_after = time.time() - t0
-            assert w.peers_alive() == set()
-            assert gone_after < 3 * lease  # within the lease (zenoh declares a link dead after ~lease)
+            assert wait_until(lambda: w.peers_alive() == set(), 10 * lease), "a frozen peer stayed alive"
+            assert peer.poll() is None  # frozen, not gone: only its lease ran out
+            os.kill(peer.pid, signal.SIGCONT)
+            assert wait_until(lambda: w.peers_alive() == {"frozen"}, 10.0), "the resumed peer did not rejoin"
     finally:
         os.kill(peer.pid, signal.SIGKILL)
         peer.wait(timeout=10)

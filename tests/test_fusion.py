@@ -1,5 +1,3 @@
-import time
-
 import numpy as np
 import pytest
 from filterpy.stats import multivariate_multiply
@@ -318,16 +316,24 @@ def test_ci_mode_fuser_runs_and_is_not_overconfident_for_duplicated_sensor():
     assert mean_nees(np.array(errs), np.array(covs)) < nees_bounds(1000)[1]
 
 
-def test_fusion_of_100_estimates_is_fast(capsys):
+def test_fusion_of_100_estimates_is_their_product_and_weighs_every_one():
+    """100 robots' estimates at once (the property tests above draw up to 6): the vectorised MAP is still the
+    product of all 100 Gaussians, and MapFuser gives each source its share. The cost is bench.bench_fusion's."""
     rng = np.random.default_rng(0)
     ests = [est(f"r{i}", rng.normal(0, 1, 2), spd(rng), t=float(i)) for i in range(100)]
-    fuser = MapFuser()
-    for fn, name in ((lambda: map_fuse(ests), "map_fuse"), (lambda: fuser.fuse(ests), "MapFuser.fuse(map)")):
-        fn()
-        n = 200
-        t0 = time.perf_counter()
-        for _ in range(n):
-            fn()
-        dt = (time.perf_counter() - t0) / n
-        with capsys.disabled():
-            print(f"\n{name}: 100 estimates in {dt * 1e3:.3f} ms")
+    mean, cov = map_fuse(ests)
+    m, c = ests[0].xy, ests[0].cov
+    for e in ests[1:]:
+        m, c = multivariate_multiply(m, c, e.xy, e.cov)
+    np.testing.assert_allclose(mean, np.asarray(m).reshape(2), rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(cov, c, rtol=1e-7, atol=1e-12)
+    assert np.trace(cov) < min(np.trace(e.cov) for e in ests) / 20  # 100 sensors: far tighter than any one
+
+    fuser = MapFuser()  # the defaults: the sensors' average as prior, learnt accuracy blended in, learning on
+    out = fuser.fuse(ests)
+    assert out.n == 100 and out.t == 99.0 and set(out.weights) == {e.source for e in ests}
+    assert sum(out.weights.values()) == pytest.approx(1.0) and min(out.weights.values()) > 0
+    np.testing.assert_allclose(sum(out.gains.values()), np.eye(2), atol=1e-9)  # an unbiased linear estimator
+    np.testing.assert_allclose(out.xy, sum(out.gains[e.source] @ e.xy for e in ests), atol=1e-9)
+    assert is_spd(out.cov) and np.trace(out.cov) < min(np.trace(e.cov) for e in ests)
+    assert all(fuser.accuracy.count(e.source) == 1 for e in ests)  # every source learnt from this fusion

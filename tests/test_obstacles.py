@@ -7,7 +7,6 @@ The robot stands at (1, y0, 0) looking along +x, so body x is world x - 1 and bo
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -229,15 +228,18 @@ def test_no_depth_is_unknown_not_free(box_ahead):
     assert replace(fs, unknown=None).clear_ahead(0.38, 1.1)  # it is the flag that closes it
 
 
-def test_config_is_checked_and_cost_is_small(box_ahead):
-    with pytest.raises(ValueError):
-        ObstacleConfig(floor_margin_m=1.2)
+def test_config_and_frame_are_checked(box_ahead):
+    """Bad settings and a depth image of another size are refused (the cost per frame, against full-frame work
+    measured in the same run, is in ``python -m bench.bench_depth``)."""
+    for bad in ({"floor_margin_m": 1.2}, {"floor_margin_m": -0.01}, {"stride": 0}, {"sectors": 0},
+                {"min_points": 0}, {"max_range_m": 0.0}, {"robot_radius_m": -0.1}):
+        with pytest.raises(ValueError):
+            ObstacleConfig(**bad)
     bundle, info = box_ahead
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"depth is \(100, 640\), camera 'left' is 480x640"):
         free_space_from_depth(bundle.depth[:100], info, CFG)
-    n = 20
-    t0 = time.perf_counter()
-    for _ in range(n):
-        free_space_from_depth(bundle.depth, info, CFG)
-    ms = (time.perf_counter() - t0) / n * 1e3
-    print(f"\nfree_space_from_depth 640x480 stride {CFG.stride}: {ms:.2f} ms/frame")  # informational, no assert
+    with pytest.raises(ValueError, match="pinhole"):
+        free_space_from_depth(bundle.depth, replace(info, model="omni"), CFG)
+    coarse = free_space_from_depth(bundle.depth, info, replace(CFG, stride=8))  # a coarser stride, same box
+    centre = np.abs(deg(coarse)) < 4
+    assert np.all(np.abs(coarse.ranges_m[centre] - 1.2) < 0.05) and not coarse.unknown.any()

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -213,14 +212,23 @@ def test_box_depth_none_when_too_few_and_clipped_boxes():
     assert box_depth(None, (10, 10, 20, 20)) is None
 
 
-def test_box_depth_is_cheap():
+def test_box_depth_reads_only_the_inner_part_of_the_box():
+    """Only the box's inner slice is read, never the rest of the frame (its cost, against full-frame work, is
+    in ``python -m bench.bench_depth``)."""
     depth = np.random.default_rng(0).uniform(0.5, 8.0, (480, 640)).astype(np.float32)
-    box = (100.0, 50.0, 300.0, 400.0)
-    box_depth(depth, box)
-    t0 = time.perf_counter()
-    for _ in range(50):
-        box_depth(depth, box)
-    assert (time.perf_counter() - t0) / 50 < 0.01  # ~0.5 ms here on a busy machine; full-frame work is far slower
+    box = (100.0, 50.0, 300.0, 400.0)  # inner half: rows 150-350, columns 175-325
+    inner = (slice(150, 350), slice(175, 325))
+    before = depth.copy()
+    s = box_depth(depth, box)
+    assert s is not None and s.n_valid == 200 * 150 and s.valid_fraction == 1.0
+    np.testing.assert_array_equal(depth, before)  # the frame is left as it was
+    for outside in (np.nan, 0.3, 50.0):  # nothing there, a nearer surface than any inside, a farther one
+        other = np.full_like(depth, outside)
+        other[inner] = depth[inner]
+        assert box_depth(other, box) == s
+    moved = depth.copy()
+    moved[inner] += 1.0  # ... while the inner part alone decides the result
+    assert box_depth(moved, box).depth_m == pytest.approx(s.depth_m + 1.0, abs=1e-5)
 
 
 # -- on the simulator's rendered depth -----------------------------------------------------------------------------

@@ -294,12 +294,16 @@ def test_zenoh_bad_payloads_counted(zenoh_pair):
     assert dict(b.stats.rejected) == {"encoding": 1, "stale": 1, "robot_mismatch": 1}
 
 
-def test_zenoh_closed_peer_leaves_within_lease(zenoh_pair):
+def test_zenoh_closed_peer_leaves_the_alive_set(zenoh_pair):
+    """A closed peer's token goes with it (how soon, against the lease and a round trip: bench.bench_zenoh)."""
     a, b, _ = zenoh_pair
-    t0 = time.monotonic()
     b.close()
-    assert wait_for(lambda: a.peers_alive(0) == set(), timeout=3.0)
-    assert time.monotonic() - t0 < a.lease_s + 0.5
+    assert wait_for(lambda: a.peers_alive(0) == set(), timeout=3.0)  # a guard against hanging
+    with pytest.raises(TransportError, match="closed"):
+        b.publish(msg("b", t=time.time()))
+    b.close()  # closing twice is harmless
+    a.publish(msg("a", t=time.time()))  # the one left keeps working on its own
+    assert a.stats.sent == 1 and b.stats.sent == 0
 
 
 def test_zenoh_three_peers_through_gossip(zenoh_pair):
