@@ -85,7 +85,8 @@ def _parser() -> argparse.ArgumentParser:
     exp = sub.add_parser("experiment", help="reproduce a paper's experiment in simulation")
     exp_sub = exp.add_subparsers(dest="action", required=True, metavar="EXPERIMENT")
     tmf = exp_sub.add_parser("tmf", help="TMF Tables IV, V and VII: stereo IR, O-D fusion, average, MAP, occlusion")
-    from app.experiment_tmf import add_arguments as add_tmf_arguments
+    # the research experiments live outside the product (experiments/); the parser imports only their options
+    from experiments.tmf.cli import add_arguments as add_tmf_arguments
 
     add_tmf_arguments(tmf)
 
@@ -218,15 +219,17 @@ def _run(args: argparse.Namespace) -> int:
 def _print_run(out: dict) -> None:
     robots = out["robots"]
     for name, r in robots.items():
-        rmse = r["rmse_m"]
+        rmse = r.get("rmse_m")
         who = out["scenario"] if len(robots) == 1 else f"{out['scenario']} / {name}"
-        print(f"{who}: {r['ticks']} ticks, RMSE {'n/a' if rmse is None else f'{rmse:.3f} m'} "
-              f"(paper: about 0.1 m), estimate on {100 * r['estimate_coverage']:.1f}% of ticks, "
-              f"{r['reacquisitions']} reacquisitions {r['reacquisition_delays_s']}, {r['collisions']} collisions, "
-              f"loop {r['loop_hz']:.0f} Hz")
+        truth = "" if "rmse_m" not in r else (
+            f"RMSE {'n/a' if rmse is None else f'{rmse:.3f} m'} (paper: about 0.1 m), ")
+        after = "" if "collisions" not in r else f" {r['reacquisition_delays_s']}, {r['collisions']} collisions"
+        loop = "n/a" if r["loop_hz"] is None else f"{r['loop_hz']:.0f} Hz"
+        print(f"{who}: {r['ticks']} ticks, {truth}estimate on {100 * r['estimate_coverage']:.1f}% of ticks, "
+              f"{r['reacquisitions']} reacquisitions{after}, loop {loop}")
         fleet = r.get("fleet")
         if fleet:
-            nees, f_rmse = fleet["nees"], fleet["rmse_m"]
+            nees, f_rmse = fleet.get("nees"), fleet.get("rmse_m")
             honesty = "n/a" if nees is None else (f"{nees['mean']:.2f} (95% band {nees['band95'][0]:.2f}-"
                                                   f"{nees['band95'][1]:.2f} for an honest covariance)")
             print(f"  fleet: fused RMSE {'n/a' if f_rmse is None else f'{f_rmse:.3f} m'} on "
@@ -311,7 +314,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             return (replay_command if args.command == "replay" else plot_command).run(args)
         if args.command == "experiment":
-            from app.experiment_tmf import run as run_tmf
+            from experiments.tmf.cli import run as run_tmf
 
             return run_tmf(args)
         if args.command == "map":

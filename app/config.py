@@ -13,6 +13,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from perception.target_state import TargetStateConfig
+
+# keys that moved: a config that still uses one is told where it went
+MOVED = {"tracking.lost_after": "target.coast_s (the target is lost once unseen for longer)",
+         "recovery.coast_s": "target.coast_s"}
 
 class ConfigError(ValueError):
     def __init__(self, problems: list[str], source: str = "config") -> None:
@@ -40,7 +45,6 @@ class TrackingConfig:
     fail_limit: int = 2  # consecutive failed checks before the track is declared wrong
     verify_period: int = 1  # verify every N frames
     confirm_every: int = 10  # run the detector every N frames while tracking
-    lost_after: int = 8  # detection failures in a row before the target is reported lost
     appearance_min: float = 0.45  # measured: true target 0.57-0.92, bystander 0.07-0.33
     gate_m: float = 1.2  # ... and lie this close to where the target filter predicts it
     resize_ratio: float = 0.2  # re-initialise KCF when the detection's size differs by more than this
@@ -75,13 +79,15 @@ class RecoveryConfig:
     search_angle_deg: float = 60.0
     search_yaw_rate_rps: float = 0.7
     search_s: float = 14.0  # the whole search (left, right, wide sweep)
-    coast_s: float = 0.6  # report a predicted estimate this long after the last measurement
+    attempts: int = 1  # go to the last known position and search this many times before holding "lost"
 
 
 @dataclass(frozen=True)
 class WatchdogConfig:
-    frame_timeout_s: float = 0.5
-    localisation_timeout_s: float = 1.0
+    frame_timeout_s: float = 0.5  # stop the robot when no good frame came for this long
+    # the localiser's pose is stale (and the robot stops) when it has had no absolute fix (marker) for this long
+    # and its position uncertainty has grown past perception.localisation's stale_position_std_m
+    localisation_timeout_s: float = 2.0
 
 
 @dataclass(frozen=True)
@@ -108,6 +114,7 @@ class FleetConfig:
     enabled: bool = True  # share estimates when the mission runs several robots or a transport is named
     transport: str = "inprocess"  # inprocess | zenoh (see app.transport.registry)
     fusion: str = "map"  # map (product of Gaussians, TMF eq. 10-12) | ci (covariance intersection)
+    blend: float = 0.5  # share of the online-learnt accuracy in each source's variance, 0..1 (0: own covariance)
     max_age_s: float = 0.5  # peers' estimates older than this are not fused
     lease_s: float = 1.0  # a robot silent this long drops out of the fusion and the assignment
     bearing_sigma_deg: float = 1.0  # angular noise of a bearing ray, for the triangulation's covariance
@@ -133,6 +140,7 @@ class MissionConfig:
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
     follow: FollowConfig = field(default_factory=FollowConfig)
     avoid: AvoidConfig = field(default_factory=AvoidConfig)
+    target: TargetStateConfig = field(default_factory=TargetStateConfig)  # coasting and lost: perception.target_state
     recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
     ranging: RangingConfig = field(default_factory=RangingConfig)
@@ -169,6 +177,10 @@ def _build(cls: type, raw: dict[str, Any], path: str, out: list[str]) -> Any:
     values: dict[str, Any] = {}
     for key, value in raw.items():
         where = f"{path}{key}"
+        moved = next((to for old, to in MOVED.items() if where == old or where.endswith("." + old)), None)
+        if moved:
+            out.append(f"{where}: moved to {moved}")
+            continue
         if key not in fields:
             close = difflib.get_close_matches(key, list(fields), n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else f" (known: {', '.join(fields)})"
@@ -249,6 +261,11 @@ def _check(cfg: MissionConfig, where: str, problems: list[str]) -> None:
             found.append(f"tracking.tracker: unknown tracker {t.tracker!r} (known: kcf, csrt, mil)")
         if t.confirm_every < 1 or t.verify_period < 1 or t.fail_limit < 1:
             found.append("tracking.confirm_every, verify_period and fail_limit must be at least 1")
+        if cfg.recovery.attempts < 1:
+            found.append(f"recovery.attempts: must be at least 1 (got {cfg.recovery.attempts})")
+        if not 0 < cfg.target.coast_s <= cfg.target.forget_s:
+            found.append(f"target.coast_s ({cfg.target.coast_s}) must be > 0 and at most target.forget_s "
+                         f"({cfg.target.forget_s})")
         if cfg.rate_hz <= 0:
             found.append("rate_hz: must be > 0")
         if cfg.ranging.source not in RANGING_SOURCES:
@@ -261,6 +278,8 @@ def _check(cfg: MissionConfig, where: str, problems: list[str]) -> None:
                          f"(known: {', '.join(sorted(TRANSPORTS))})")
         if cfg.fleet.fusion not in ("map", "ci"):
             found.append(f"fleet.fusion: must be 'map' or 'ci', not {cfg.fleet.fusion!r}")
+        if not 0.0 <= cfg.fleet.blend <= 1.0:  # NaN fails this too
+            found.append(f"fleet.blend: must be in [0, 1], not {cfg.fleet.blend!r}")
         m = cfg.map
         if m.enabled and not (0 < m.resolution_m < m.size_m and (m.size_m / m.resolution_m) ** 2 <= 16e6):
             found.append(f"map: resolution_m ({m.resolution_m}) and size_m ({m.size_m}) must give 1 to 16 million "

@@ -124,7 +124,7 @@ def build_map(scenario: Scenario, robot: str | None = None, max_ticks: int | Non
         config = MapperConfig(grid=default_grid(scenario))
     rgb_detector = None
     if detector == "default":
-        from app.mission import resolve_model_path
+        from app.robot_runner import resolve_model_path
         from perception.detectors.registry import create_detector
 
         detector = create_detector("yolo_onnx", model_path=resolve_model_path(MODEL_PATH), threads=1) \

@@ -1,7 +1,7 @@
 """The rerun recording of a mission run (``run --record FILE.rrd`` / ``--serve``): what the robots saw and why
 the tree did what it did, on one timeline.
 
-:class:`RerunRecorder` is a mission observer (``app.mission.MissionObserver``): it reads the trace lines,
+:class:`RerunRecorder` is a mission observer (``app.mission_loop.MissionObserver``): it reads the trace lines,
 the frame bundles and each robot's blackboard and never writes anything the robots read, so a run with
 a recording makes the same decisions as one without. Entity paths and the default blueprint are in
 ``app/rerun_blueprint.py``, the tree and blackboard views in ``app/rerun_tree.py``.
@@ -51,6 +51,7 @@ from app.rerun_tree import (
 )
 from app.tree_log import apply_changes, status_map
 from perception.frames import CameraInfo, FrameBundle
+from perception.target_state import REACQUIRING, TRACKING, UNSEEN_STATES
 
 DEFAULT_GRPC_PORT = 9876
 SOURCE_COLOURS = {"detector": (255, 165, 0), "tracker": (40, 220, 40), "reinit": (255, 0, 255)}
@@ -234,7 +235,9 @@ class RerunRecorder:
                 info.has_depth for info in cams.values())))
             self._robots[name] = _RobotState(ROBOT_COLOURS[i % len(ROBOT_COLOURS)], run.ctx.camera.name,
                                              tree_layout(run.tree.root))
-        blueprint = bp.default_blueprint(layouts, tuple(scenario.world.size_m),
+        # on a real robot there is no simulated world: the map view gets a 10 m square around the origin
+        size = (10.0, 10.0) if scenario is None else tuple(scenario.world.size_m)
+        blueprint = bp.default_blueprint(layouts, size,
                                          {n: s.camera for n, s in self._robots.items()})
         self._open_sinks(blueprint)
         if py_trees.blackboard.Blackboard.activity_stream is None:
@@ -345,7 +348,30 @@ class RerunRecorder:
     def _log_static(self, scenario: Any, cameras: Mapping[str, Mapping[str, CameraInfo]]) -> None:
         rec = self.rec
         rec.log(bp.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        w = scenario.world
+        if scenario is not None:
+            self._log_room(scenario.world)
+        for name, st in self._robots.items():
+            try:
+                radius = float(scenario.robot(name).radius_m)
+            except (KeyError, AttributeError):
+                radius = 0.19
+            rec.log(f"{bp.body(name)}/footprint", rr.Cylinders3D(
+                lengths=[0.3], radii=[radius], centers=[[0.0, 0.0, 0.15]], colors=[st.colour], labels=[name]),
+                static=True)
+            for cam, info in cameras.get(name, {}).items():
+                if cam not in self._pinholes[name]:
+                    continue
+                path = bp.pinhole_camera(name, cam)
+                rec.log(path, rr.Transform3D(translation=[float(v) for v in info.mount_m],
+                                             mat3x3=_rot_z(info.yaw_rad) @ RDF_TO_FLU), static=True)
+                rec.log(path, rr.Pinhole(focal_length=[float(info.fx), float(info.fy)],
+                                         principal_point=[float(info.cx), float(info.cy)],
+                                         width=info.width, height=info.height, camera_xyz=rr.ViewCoordinates.RDF,
+                                         image_plane_distance=0.4), static=True)
+            rec.log(bp.tree(name), rr.GraphEdges(st.layout.edges, graph_type="directed"), static=True)
+
+    def _log_room(self, w: Any) -> None:
+        rec = self.rec
         sx, sy = (float(v) for v in w.size_m)
         h = float(w.wall_height_m)
         floor = [[0.0, 0.0, 0.0], [sx, 0.0, 0.0], [sx, sy, 0.0], [0.0, sy, 0.0], [0.0, 0.0, 0.0]]
@@ -368,27 +394,9 @@ class RerunRecorder:
                 centers=[[o.center_m[0], o.center_m[1], o.size_m[1] / 2] for o in cyls],
                 colors=[o.color or (112, 128, 144) for o in cyls], labels=[o.name or "cylinder" for o in cyls],
                 fill_mode=rr.components.FillMode.Solid), static=True)
-        for name, st in self._robots.items():
-            try:
-                radius = float(scenario.robot(name).radius_m)
-            except (KeyError, AttributeError):
-                radius = 0.19
-            rec.log(f"{bp.body(name)}/footprint", rr.Cylinders3D(
-                lengths=[0.3], radii=[radius], centers=[[0.0, 0.0, 0.15]], colors=[st.colour], labels=[name]),
-                static=True)
-            for cam, info in cameras.get(name, {}).items():
-                if cam not in self._pinholes[name]:
-                    continue
-                path = bp.pinhole_camera(name, cam)
-                rec.log(path, rr.Transform3D(translation=[float(v) for v in info.mount_m],
-                                             mat3x3=_rot_z(info.yaw_rad) @ RDF_TO_FLU), static=True)
-                rec.log(path, rr.Pinhole(focal_length=[float(info.fx), float(info.fy)],
-                                         principal_point=[float(info.cx), float(info.cy)],
-                                         width=info.width, height=info.height, camera_xyz=rr.ViewCoordinates.RDF,
-                                         image_plane_distance=0.4), static=True)
-            rec.log(bp.tree(name), rr.GraphEdges(st.layout.edges, graph_type="directed"), static=True)
 
     # -- per tick ---------------------------------------------------------------------------------------------
+
     def _row(self, path: str, archetype: Any, style: Callable[[], Any] | None = None) -> _Rows:
         """The rows of ``path``; on first use its constant fields (``style()``) are logged once, statically."""
         rows = self._rows.get(path)
@@ -597,7 +605,7 @@ class RerunRecorder:
             media_type="text/plain")).add(tick, t, 1, text=[text_tree(st.layout, st.tree_state)])
 
     def _events(self, name: str, st: _RobotState, tick: int, t: float, line: dict[str, Any], run: Any) -> None:
-        """Mode changes (INFO) and trouble (WARN: target unseen or lost, collision, skipped frame, tree failure)."""
+        """Mode changes (INFO) and trouble (WARN: target coasting or lost, collision, skipped frame, tree failure)."""
         events: list[tuple[str, str]] = []
         mode = line.get("mode")
         if mode != st.mode:
@@ -605,9 +613,9 @@ class RerunRecorder:
             st.mode = mode
         status = line.get("target_status")
         if status != st.status:
-            if status in ("unseen", "lost"):
+            if status in UNSEEN_STATES:
                 events.append(("WARN", f"target {status}"))
-            elif st.status in ("unseen", "lost") and status in ("tracking", "reacquiring"):
+            elif st.status in UNSEEN_STATES and status in (TRACKING, REACQUIRING):
                 events.append(("INFO", f"target {status} again"))
             st.status = status
         if line.get("target_source") == "reinit":

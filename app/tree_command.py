@@ -53,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def configured_tree(config_path: Path | None = None, fleet: bool = False) -> py_trees.behaviour.Behaviour:
     """The mission tree built from config with a stand-in detector (showing the tree needs no model)."""
     from app.config import load_mission_config
-    from app.mission import attach_fleet, build_context, make_robot_run
+    from app.robot_runner import attach_fleet, build_context, make_robot_run
     from app.transport.inprocess import InProcessTransport
     from perception.cameras import PinholeCamera
 

@@ -13,13 +13,17 @@ import numpy as np
 import py_trees
 
 from behaviours.context import (
+    AVOID_STAGE,
     CLOCK,
     CMD_VELOCITY,
     FLEET_ASSIGNMENT,
     FLEET_ESTIMATE,
+    FRAME_LAST_GOOD_T,
     FREE_SPACE,
     LOCALISATION_OK,
+    MAP_GRID,
     MODE,
+    OBSTACLE_MEMORY,
     ROBOT_POSE,
     TARGET_BOX,
     TARGET_ESTIMATE,
@@ -29,7 +33,9 @@ from behaviours.context import (
     TARGET_STATUS,
     MissionBehaviour,
 )
+from perception.avoidance import CLEAR, STEER, AvoidEscalation
 from perception.obstacles import corridor_distance
+from perception.target_state import LOST
 
 Status = py_trees.common.Status
 STOP = (0.0, 0.0, 0.0)
@@ -48,11 +54,11 @@ def body_frame(pose: np.ndarray, xy) -> tuple[float, float]:
 class Stale(MissionBehaviour):
     """Condition: frames stopped arriving or localisation is no longer trustworthy."""
 
-    READS = (CLOCK, "frame/last_good_t", LOCALISATION_OK)
+    READS = (CLOCK, FRAME_LAST_GOOD_T, LOCALISATION_OK)
 
     def update(self) -> Status:
         w = self.ctx.config.watchdog
-        age = self.get(CLOCK, 0.0) - self.get("frame/last_good_t", -math.inf)
+        age = self.get(CLOCK, 0.0) - self.get(FRAME_LAST_GOOD_T, -math.inf)
         if age > w.frame_timeout_s:
             self.feedback_message = f"no good frame for {age:.2f} s"
             return Status.SUCCESS
@@ -175,7 +181,7 @@ class TimedStage(MissionBehaviour):
 class GoToLastKnown(TimedStage):
     """Drive to where the target was last measured (facing it), stopping short; done on arrival or timeout."""
 
-    READS = (CLOCK, TARGET_LAST_KNOWN, ROBOT_POSE)
+    READS = (CLOCK, TARGET_LAST_KNOWN, ROBOT_POSE, MAP_GRID)
     WRITES = (CMD_VELOCITY, MODE)
 
     def update(self) -> Status:
@@ -187,7 +193,7 @@ class GoToLastKnown(TimedStage):
         if last is None:
             return Status.SUCCESS
         goal = last[0]
-        grid = self.ctx.world_map
+        grid = self.get(MAP_GRID)
         if grid is not None and grid.is_occupied(goal):  # measured on an obstacle's face: go to free floor by it
             free = grid.nearest_free(goal, max_radius_m=1.0, clearance_m=0.2)
             goal = goal if free is None else free
@@ -206,9 +212,11 @@ class GoToLastKnown(TimedStage):
 
 
 class Search(TimedStage):
-    """Turn left by the search angle, then right past the start by the same angle, then sweep all round."""
+    """Turn left by the search angle, then right past the start by the same angle, then sweep all round. Fails
+    when the sweep is done or its time is up without the target (the attempt failed: Recover retries or
+    gives up); while it runs, Decide's FollowTarget branch takes over the moment the target is back."""
 
-    READS = (CLOCK, ROBOT_POSE)
+    READS = (CLOCK, ROBOT_POSE, MAP_GRID)
     WRITES = (CMD_VELOCITY, MODE)
 
     def initialise(self) -> None:
@@ -223,7 +231,7 @@ class Search(TimedStage):
         r = self.ctx.config.recovery
         if self.elapsed() > r.search_s:
             self.feedback_message = "search timed out"
-            return Status.SUCCESS
+            return Status.FAILURE
         pose = self.get(ROBOT_POSE)
         heading = float(pose[2])
         if self.start_heading is None:
@@ -241,7 +249,8 @@ class Search(TimedStage):
                 break
             self.phase += 1
         if self.phase >= len(targets):
-            return Status.SUCCESS
+            self.feedback_message = "searched all round"
+            return Status.FAILURE
         direction = self.sign * (1.0 if self.phase != 1 else -1.0)
         self.set(CMD_VELOCITY, (0.0, 0.0, direction * r.search_yaw_rate_rps))
         self.set(MODE, "searching")
@@ -252,7 +261,7 @@ class Search(TimedStage):
     def _first_side(self, pose, angle: float) -> float:
         """+1 (left first) or -1: never sweep first towards a wall the map shows within ``search_clearance_m``."""
         self.why = ""
-        grid = self.ctx.world_map
+        grid = self.get(MAP_GRID)
         if grid is None:
             return 1.0
         reach = self.ctx.config.map.search_clearance_m
@@ -267,8 +276,17 @@ class Search(TimedStage):
         return 1.0
 
 
+class RecoveryAttempt(MissionBehaviour):
+    """Counts the recovery's attempts (go to the last known position, then search) in the robot's counters."""
+
+    def update(self) -> Status:
+        self.ctx.counters.recovery_attempts += 1
+        self.feedback_message = f"attempt {self.ctx.counters.recovery_attempts}"
+        return Status.SUCCESS
+
+
 class HoldLost(MissionBehaviour):
-    """The search failed: say so, and hold still until the target shows up again."""
+    """Every recovery attempt failed: say so (mode ``lost``), and hold still until the target shows up again."""
 
     WRITES = (CMD_VELOCITY, MODE, TARGET_STATUS)
 
@@ -278,64 +296,62 @@ class HoldLost(MissionBehaviour):
     def update(self) -> Status:
         self.set(CMD_VELOCITY, STOP)
         self.set(MODE, "lost")
-        self.set(TARGET_STATUS, "lost")
+        self.set(TARGET_STATUS, LOST)
         self.feedback_message = "target lost; holding still"
         return Status.RUNNING
 
 
 class AvoidObstacles(MissionBehaviour):
-    """A filter on the chosen command with staged escalation. Motion is along the camera axis, so the
-    corridor of the robot's width straight ahead is exactly what it would sweep: slow down and turn
-    toward free space when the corridor is blocked within ``slow_m``; when it is blocked within
-    ``danger_m``: stop, back off, then turn to the other side and carry on."""
+    """A filter on the chosen command. Motion is along the camera axis, so the corridor of the robot's width
+    straight ahead is exactly what it would sweep: slow down and turn toward free space when the corridor is
+    blocked within ``slow_m`` (stage ``steer``); when it is blocked within ``danger_m``, the escalation of
+    ``perception.avoidance`` (stop, back off, turn to the other side) owns the command until it is over."""
 
-    READS = (CMD_VELOCITY, FREE_SPACE, CLOCK, MODE, ROBOT_POSE)
-    WRITES = (CMD_VELOCITY, MODE, "avoid/stage")
+    READS = (CMD_VELOCITY, FREE_SPACE, CLOCK, MODE, ROBOT_POSE, OBSTACLE_MEMORY)
+    WRITES = (CMD_VELOCITY, MODE, AVOID_STAGE)
 
     def __init__(self, name: str, ctx) -> None:
         super().__init__(name, ctx)
         # not in initialise(): py_trees calls that on every tick of a behaviour that returned SUCCESS,
         # and the escalation must survive from tick to tick
-        self.stage, self.stage_t0, self.side = "clear", 0.0, 1.0
-
-    def _enter(self, stage: str) -> None:
-        self.stage, self.stage_t0 = stage, self.get(CLOCK, 0.0)
+        a = ctx.config.avoid
+        self.escalation = AvoidEscalation(stop_s=a.stop_s, back_off_s=a.back_off_s,
+                                          back_off_speed_mps=a.back_off_speed_mps)
 
     def update(self) -> Status:
         a = self.ctx.config.avoid
         free = self.get(FREE_SPACE)
         vx, vy, wz = self.get(CMD_VELOCITY, STOP)
-        if self.stage != "clear":
-            return self._escalate(wz)
+        if self.escalation.active:
+            return self._escalate()
         if free is None or vx <= 0.02:  # not driving forward: nothing to filter
-            self.set("avoid/stage", "clear")
+            self.set(AVOID_STAGE, CLEAR)
             return Status.SUCCESS
         radius = free.robot_radius_m
         width = 2.0 * radius + 2 * a.side_margin_m
         remembered = corridor_distance(self._out_of_view(free), width)
         if remembered <= radius + a.danger_m or not free.clear_ahead(width, radius + a.danger_m):
             left, right = free.nearest(0.05, 1.0), free.nearest(-1.0, -0.05)
-            self.side = 1.0 if left >= right else -1.0
-            self._enter("stop")
-            return self._escalate(wz)
+            self.escalation.start(self.get(CLOCK, 0.0), 1.0 if left >= right else -1.0)
+            return self._escalate()
         if remembered <= radius + a.slow_m or not free.clear_ahead(width, radius + a.slow_m):
             best = free.best_heading(0.0, radius + a.slow_m)
-            turn = self.side if best is None else (1.0 if best >= 0 else -1.0)
+            turn = self.escalation.side if best is None else (1.0 if best >= 0 else -1.0)
             ahead = min(free.nearest(-0.3, 0.3), remembered) - radius
             scale = max(0.2, min(1.0, (ahead - a.danger_m) / max(a.slow_m - a.danger_m, 1e-6)))
             steer = 0.9 * turn if best is None else float(np.clip(2.0 * best, -1.0, 1.0))
             self.set(CMD_VELOCITY, (vx * scale, 0.0, steer))
             self.set(MODE, "avoiding")
-            self.set("avoid/stage", "steer")
+            self.set(AVOID_STAGE, STEER)
             self.feedback_message = f"obstacle {ahead:.2f} m ahead: slowing, turning {'left' if steer > 0 else 'right'}"
             return Status.SUCCESS
-        self.set("avoid/stage", "clear")
+        self.set(AVOID_STAGE, CLEAR)
         return Status.SUCCESS
 
     def _out_of_view(self, free) -> np.ndarray:
         """Remembered obstacle points the camera cannot see now (beside the robot or below its view); what is in
         view is judged by the current depth image, so people who walked away leave no trail."""
-        memory = self.ctx.obstacle_memory
+        memory = self.get(OBSTACLE_MEMORY)
         if memory is None or len(memory) == 0:
             return np.zeros((0, 2))
         pts = memory.points_body(self.get(ROBOT_POSE))
@@ -344,21 +360,13 @@ class AvoidObstacles(MissionBehaviour):
         hidden = (bearing < lo + 0.05) | (bearing > hi - 0.05) | (np.hypot(pts[:, 0], pts[:, 1]) < free.blind_m)
         return pts[hidden]
 
-    def _escalate(self, wz: float) -> Status:
-        a = self.ctx.config.avoid
-        dt = self.get(CLOCK, 0.0) - self.stage_t0
-        if self.stage == "stop" and dt >= a.stop_s:
-            self._enter("back_off")
-        elif self.stage == "back_off" and dt >= a.back_off_s:
-            self._enter("other_side")
-        elif self.stage == "other_side" and dt >= a.back_off_s:
-            self._enter("clear")
-            self.set("avoid/stage", "clear")
+    def _escalate(self) -> Status:
+        cmd = self.escalation.step(self.get(CLOCK, 0.0))
+        stage = self.escalation.stage
+        self.set(AVOID_STAGE, stage)
+        if cmd is None:  # the escalation is over: this tick's chosen command passes
             return Status.SUCCESS
-        cmd = {"stop": STOP, "back_off": (-a.back_off_speed_mps, 0.0, 0.0),
-               "other_side": (0.0, 0.0, 0.9 * self.side)}[self.stage]
         self.set(CMD_VELOCITY, cmd)
         self.set(MODE, "avoiding")
-        self.set("avoid/stage", self.stage)
-        self.feedback_message = f"avoiding: {self.stage.replace('_', ' ')}"
+        self.feedback_message = f"avoiding: {stage.replace('_', ' ')}"
         return Status.SUCCESS

@@ -16,17 +16,22 @@ import py_trees
 
 from perception.frames import CameraInfo
 
-# Blackboard keys, relative to the robot's namespace ("/<robot>/...").
+# Blackboard keys, relative to the robot's namespace ("/<robot>/..."). Every value that one behaviour hands to
+# another goes through one of these; ``PER_FRAME`` ones are cleared on a skipped frame.
 FRAME = "frame"  # FrameBundle of this tick
-CLOCK = "clock"  # time of this tick, s
+CLOCK = "clock"  # time of this tick, s (the mission clock: the frame's time)
+FRAME_LAST_GOOD_T = "frame/last_good_t"  # time of the last frame that passed CheckFrame
+FRAME_SKIPPED = "frame/skipped"  # frames skipped so far
 ROBOT_POSE = "robot/pose"  # np.ndarray [x, y, theta] from the localisation filter
 ROBOT_COV = "robot/cov"
 LOCALISATION_OK = "robot/localisation_ok"
 TARGET_BOX = "target/box"  # Box | None this tick
 TARGET_SOURCE = "target/source"  # "detector" | "tracker" | "reinit" | None
 TARGET_LOCKED = "target/locked"
-TARGET_STATUS = "target/status"  # "waiting" | "tracking" | "reacquiring" | "unseen" | "lost"
+TARGET_STATUS = "target/status"  # perception.target_state: waiting | tracking | reacquiring | coasting | lost
 TARGET_EVER_SEEN = "target/ever_seen"
+TARGET_LAST_SEEN_T = "target/last_seen_t"  # time of the last tick with a box
+TRACKER = "target/tracker"  # the locked tracker (perception.trackers), created at the first lock
 DETECTIONS = "target/detections"  # detections of this tick (list, possibly empty), or None when not run
 VERIFY = "target/verification"  # VerificationResult | None
 TARGET_WORLD = "target/world"  # WorldEstimate of this tick | None
@@ -37,9 +42,17 @@ TARGET_RAY = "target/ray"  # world bearing Ray through the target's centre this 
 FLEET_ESTIMATE = "fleet/estimate"  # perception.fleet_fusion.FleetEstimate | None
 FLEET_ASSIGNMENT = "fleet/assignment"  # {target: robot}
 FLEET_PEERS = "fleet/peers"  # robots heard from within the lease
-FREE_SPACE = "obstacles/free_space"
+FLEET_TABLE = "fleet/table"  # {robot: its latest perception.fleet_fusion.Observation}, own included
+FREE_SPACE = "obstacles/free_space"  # perception.obstacles.FreeSpace, rebuilt every avoid.map_every frames
+OBSTACLE_MEMORY = "obstacles/memory"  # perception.obstacles.ObstacleMemory: obstacle points out of view
+MAP_GRID = "map/grid"  # perception.mapping.grid.OccupancyGrid | None (map.enabled)
+MAP_OBJECTS = "map/objects"  # perception.mapping.objects.ObjectsLayer | None
+AVOID_STAGE = "avoid/stage"  # perception.avoidance stage of this tick
 CMD_VELOCITY = "cmd/velocity"  # (vx, vy, wz) body frame
 MODE = "mode"
+
+# what one frame says: a skipped frame clears these, so no behaviour acts on the last frame's box
+PER_FRAME = (TARGET_BOX, TARGET_SOURCE, DETECTIONS, VERIFY, TARGET_WORLD, TARGET_DEPTH, TARGET_RAY, TARGET_ESTIMATE)
 
 
 @dataclass
@@ -52,11 +65,14 @@ class Counters:
     lost_events: int = 0
     fleet_sent: int = 0
     fleet_errors: int = 0
+    recovery_attempts: int = 0
 
 
 @dataclass
 class MissionContext:
-    """One robot's components, shared by its behaviours."""
+    """One robot's components, built from config before the first tick. A component that carries data from one
+    behaviour to another (the map, the obstacle memory) is also put on the blackboard (``seed_blackboard``),
+    and the behaviours reach it there, through their declared keys."""
 
     robot: str
     camera: CameraInfo
@@ -70,16 +86,14 @@ class MissionContext:
     obstacle_config: Any  # perception.obstacles.ObstacleConfig
     target_class: str  # "person" | "robot"
     target_radius_m: float  # near surface to body centre, for projection
-    obstacle_memory: Any = None  # perception.obstacles.ObstacleMemory
+    obstacle_memory: Any = None  # perception.obstacles.ObstacleMemory (seeds OBSTACLE_MEMORY)
     ranging: Any = None  # perception.ranging.base.RangingSource
     cameras: dict[str, CameraInfo] = field(default_factory=dict)  # all of the robot's cameras, by name
     transport: Any = None  # app.transport.Transport; None: this robot is alone
     fleet: Any = None  # perception.fleet_fusion.FleetFusion
     fleet_clock: Any = None  # () -> s: the time line messages are stamped and judged on
-    fleet_table: dict[str, Any] = field(default_factory=dict)  # robot -> its latest fleet_fusion.Observation
-    world_map: Any = None  # perception.mapping.grid.OccupancyGrid | None
-    map_objects: Any = None  # perception.mapping.objects.ObjectsLayer (the target's last known position)
-    tracker: Any = None
+    world_map: Any = None  # perception.mapping.grid.OccupancyGrid | None (seeds MAP_GRID)
+    map_objects: Any = None  # perception.mapping.objects.ObjectsLayer (seeds MAP_OBJECTS)
     counters: Counters = field(default_factory=Counters)
     timings_ms: dict[str, float] = field(default_factory=lambda: defaultdict(float))
 
@@ -89,6 +103,14 @@ class MissionContext:
 
     def key(self, relative: str) -> str:
         return f"{self.namespace}/{relative}"
+
+    def seed_blackboard(self) -> None:
+        """Put the shared components on the blackboard before the first tick."""
+        client = py_trees.blackboard.Client(name=f"{self.robot}/setup", namespace=self.namespace)
+        for key, value in ((OBSTACLE_MEMORY, self.obstacle_memory), (MAP_GRID, self.world_map),
+                           (MAP_OBJECTS, self.map_objects), (FLEET_TABLE, {}), (TRACKER, None)):
+            client.register_key(key=key, access=py_trees.common.Access.WRITE)
+            client.set(key, value, overwrite=True)
 
 
 class Stopwatch:

@@ -16,6 +16,7 @@ from behaviours.context import (
     FLEET_ASSIGNMENT,
     FLEET_ESTIMATE,
     FLEET_PEERS,
+    FLEET_TABLE,
     ROBOT_POSE,
     TARGET_RAY,
     TARGET_WORLD,
@@ -35,6 +36,7 @@ class ShareObservation(MissionBehaviour):
     """Publish this tick's measurement (position and covariance, bearing ray) and the robot's pose."""
 
     READS = (CLOCK, TARGET_WORLD, TARGET_RAY, ROBOT_POSE, FLEET_ASSIGNMENT)
+    WRITES = (FLEET_TABLE,)
 
     def update(self) -> Status:
         ctx = self.ctx
@@ -45,7 +47,7 @@ class ShareObservation(MissionBehaviour):
                           None if world is None else np.asarray(world.xy, float),
                           None if world is None else np.asarray(world.cov, float), ray,
                           None if pose is None else np.asarray(pose, float), held[0] if held else None)
-        ctx.fleet_table[ctx.robot] = obs
+        self.set(FLEET_TABLE, {**(self.get(FLEET_TABLE) or {}), ctx.robot: obs})
         try:
             ctx.transport.publish(obs)
             ctx.counters.fleet_sent += 1
@@ -62,7 +64,7 @@ class GatherFleet(MissionBehaviour):
     """Take the peers' messages off the transport; forget robots silent for longer than the lease."""
 
     READS = (CLOCK,)
-    WRITES = (FLEET_PEERS,)
+    WRITES = (FLEET_PEERS, FLEET_TABLE)
 
     def update(self) -> Status:
         ctx = self.ctx
@@ -74,15 +76,17 @@ class GatherFleet(MissionBehaviour):
             ctx.counters.fleet_errors += 1
             self.feedback_message = f"poll failed: {exc}"
             messages, alive = [], set()
+        table = dict(self.get(FLEET_TABLE) or {})
         for m in messages:
-            old = ctx.fleet_table.get(m.robot)
+            old = table.get(m.robot)
             if old is None or old.t <= m.t:  # out of order: keep the newer one
-                ctx.fleet_table[m.robot] = m
+                table[m.robot] = m
         lease = ctx.config.fleet.lease_s
-        for robot in [r for r in ctx.fleet_table if r != ctx.robot]:
-            if robot not in alive or now - ctx.fleet_table[robot].t > lease:
-                del ctx.fleet_table[robot]  # silent or gone: out of the fusion within its lease
-        peers = sorted(r for r in ctx.fleet_table if r != ctx.robot)
+        for robot in [r for r in table if r != ctx.robot]:
+            if robot not in alive or now - table[robot].t > lease:
+                del table[robot]  # silent or gone: out of the fusion within its lease
+        peers = sorted(r for r in table if r != ctx.robot)
+        self.set(FLEET_TABLE, table)
         self.set(FLEET_PEERS, peers)
         self.feedback_message = f"{len(messages)} messages, peers: {', '.join(peers) or 'none'}"
         return Status.SUCCESS
@@ -91,18 +95,19 @@ class GatherFleet(MissionBehaviour):
 class FuseFleet(MissionBehaviour):
     """MAP fusion of every robot's latest observation (own included), then the robot-to-target assignment."""
 
-    READS = (CLOCK,)
+    READS = (CLOCK, FLEET_TABLE)
     WRITES = (FLEET_ESTIMATE, FLEET_ASSIGNMENT)
 
     def update(self) -> Status:
         ctx = self.ctx
         now = _now(ctx, self.get)
+        table = self.get(FLEET_TABLE) or {}
         with Stopwatch(ctx, "fleet"):
-            fused = ctx.fleet.fuse(list(ctx.fleet_table.values()), now)
+            fused = ctx.fleet.fuse(list(table.values()), now)
             assignment: dict[str, str] = {}
             if fused is not None:
-                robots = {r: o.pose[:2] for r, o in ctx.fleet_table.items() if o.pose is not None}
-                claims = {r: o.claim for r, o in ctx.fleet_table.items() if o.claim is not None}
+                robots = {r: o.pose[:2] for r, o in table.items() if o.pose is not None}
+                claims = {r: o.claim for r, o in table.items() if o.claim is not None}
                 assignment = ctx.fleet.assign(robots, {"target": fused.xy}, claims)
         self.set(FLEET_ESTIMATE, fused)
         self.set(FLEET_ASSIGNMENT, assignment)

@@ -4,8 +4,8 @@ project it into the world, and map obstacles from depth.
 Algorithm 1 in tree form: while locked, KCF tracks and every frame is verified by pHash/Hamming
 against the last accepted patch and by the IoU with the last box; the detector runs every N frames
 to confirm the lock and to correct the box size (KCF never changes it). A failed verification, or
-a tracker failure, drops the lock and the detector re-initialises the tracker in the same tick;
-after ``lost_after`` detection failures in a row the target is reported lost.
+a tracker failure, drops the lock and the detector re-initialises the tracker in the same tick.
+A tick without the target makes it coasting, then lost (``perception.target_state``, ``[mission.target]``).
 """
 
 from __future__ import annotations
@@ -19,8 +19,14 @@ from behaviours.context import (
     CLOCK,
     DETECTIONS,
     FRAME,
+    FRAME_LAST_GOOD_T,
+    FRAME_SKIPPED,
     FREE_SPACE,
     LOCALISATION_OK,
+    MAP_GRID,
+    MAP_OBJECTS,
+    OBSTACLE_MEMORY,
+    PER_FRAME,
     ROBOT_COV,
     ROBOT_POSE,
     TARGET_BOX,
@@ -28,11 +34,13 @@ from behaviours.context import (
     TARGET_ESTIMATE,
     TARGET_EVER_SEEN,
     TARGET_LAST_KNOWN,
+    TARGET_LAST_SEEN_T,
     TARGET_LOCKED,
     TARGET_RAY,
     TARGET_SOURCE,
     TARGET_STATUS,
     TARGET_WORLD,
+    TRACKER,
     VERIFY,
     MissionBehaviour,
     Stopwatch,
@@ -41,6 +49,7 @@ from perception.cameras import body_to_world
 from perception.mapping.grid import beam_ends
 from perception.obstacles import free_space_from_depth
 from perception.projection import box_depth, project_box
+from perception.target_state import REACQUIRING, TRACKING, UNSEEN_STATES, estimate_is_fresh, unseen_state
 from perception.verification import iou
 
 Status = py_trees.common.Status
@@ -50,7 +59,7 @@ class CheckFrame(MissionBehaviour):
     """A frame without the camera image, of the wrong type, or out of order is skipped and counted."""
 
     READS = (FRAME, CLOCK)
-    WRITES = ("frame/last_good_t", "frame/skipped")
+    WRITES = (FRAME_LAST_GOOD_T, FRAME_SKIPPED)
 
     def update(self) -> Status:
         frame = self.get(FRAME)
@@ -64,15 +73,34 @@ class CheckFrame(MissionBehaviour):
             problem = f"frame has no '{cam}' image"
         elif not isinstance(img, np.ndarray) or img.dtype != np.uint8 or img.shape[:2] != (info.height, info.width):
             problem = f"'{cam}' image is not {info.width}x{info.height} uint8"
-        elif frame.t < self.get("frame/last_good_t", -math.inf):
+        elif frame.t < self.get(FRAME_LAST_GOOD_T, -math.inf):
             problem = f"frame time {frame.t} goes backwards"
         if problem:
             self.ctx.counters.skipped_frames += 1
-            self.set("frame/skipped", self.ctx.counters.skipped_frames)
+            self.set(FRAME_SKIPPED, self.ctx.counters.skipped_frames)
             self.feedback_message = f"skipped: {problem}"
             return Status.FAILURE
-        self.set("frame/last_good_t", frame.t)
+        self.set(FRAME_LAST_GOOD_T, frame.t)
         self.feedback_message = f"t={frame.t:.2f}"
+        return Status.SUCCESS
+
+
+class SkipFrame(MissionBehaviour):
+    """After a skipped frame: clear what a frame says (``PER_FRAME``), so nothing acts on the last frame's box;
+    the target coasts on the filter's prediction at this tick's time."""
+
+    READS = (CLOCK,)
+    WRITES = PER_FRAME
+
+    def update(self) -> Status:
+        for key in PER_FRAME:
+            self.set(key, None)
+        tf, now = self.ctx.target_filter, self.get(CLOCK)
+        if now is not None and tf.estimate() is not None and estimate_is_fresh(tf.time_since_update(now),
+                                                                                self.ctx.config.target):
+            self.set(TARGET_ESTIMATE, tf.predict(now))
+        self.feedback_message = "frame skipped: the target coasts" if self.get(TARGET_ESTIMATE) is not None \
+            else "frame skipped"
         return Status.SUCCESS
 
 
@@ -108,13 +136,13 @@ class IsLocked(MissionBehaviour):
 class TrackStep(MissionBehaviour):
     """One KCF update; a tracker failure drops the lock."""
 
-    READS = (FRAME,)
+    READS = (FRAME, TRACKER)
     WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_LOCKED)
 
     def update(self) -> Status:
         frame = self.get(FRAME)
         with Stopwatch(self.ctx, "track"):
-            ok, box = self.ctx.tracker.update(frame.images[self.ctx.config.camera])
+            ok, box = self.get(TRACKER).update(frame.images[self.ctx.config.camera])
         if not ok or box is None:
             self.set(TARGET_LOCKED, False)
             self.set(TARGET_BOX, None)
@@ -188,7 +216,7 @@ class ConfirmLock(MissionBehaviour):
     replaces a drifting track only with a detection that looks like the target and lies where it
     should be, never with a bystander."""
 
-    READS = (FRAME, TARGET_BOX, ROBOT_POSE)
+    READS = (FRAME, TARGET_BOX, ROBOT_POSE, TRACKER)
     WRITES = (TARGET_BOX, TARGET_SOURCE, DETECTIONS)
 
     def update(self) -> Status:
@@ -224,7 +252,7 @@ class ConfirmLock(MissionBehaviour):
         return Status.SUCCESS
 
     def _reinit(self, img, box, why: str, source: str = "reinit") -> None:
-        self.ctx.tracker.reinit(img, box)
+        self.get(TRACKER).reinit(img, box)
         self.ctx.verifier.reset(img, box)
         self.ctx.counters.reinitialisations += source == "reinit"
         self.set(TARGET_BOX, tuple(float(v) for v in box))
@@ -235,9 +263,9 @@ class ConfirmLock(MissionBehaviour):
 class Acquire(MissionBehaviour):
     """Detect, choose the target among the detections, and (re-)initialise the tracker on it."""
 
-    READS = (FRAME, ROBOT_POSE, TARGET_EVER_SEEN, TARGET_STATUS)
+    READS = (FRAME, CLOCK, ROBOT_POSE, TARGET_EVER_SEEN, TARGET_STATUS)
     WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_LOCKED, DETECTIONS, TARGET_EVER_SEEN, TARGET_STATUS,
-              "target/misses")
+              TARGET_LAST_SEEN_T, TRACKER)
 
     def update(self) -> Status:
         frame = self.get(FRAME)
@@ -258,56 +286,55 @@ class Acquire(MissionBehaviour):
         else:  # first lock: the most confident detection, nearest the image centre on ties
             cx = self.ctx.camera.cx
             pick = max(dets, key=lambda d: d.score - 0.1 * abs(d.box[0] + d.box[2] / 2 - cx) / cx)
-        tracker = self.ctx.tracker
+        tracker = self.get(TRACKER)
         if tracker is None:
-            tracker = self.ctx.tracker = self.ctx.tracker_factory()
+            tracker = self.ctx.tracker_factory()
             tracker.init(img, pick.box)
+            self.set(TRACKER, tracker)
         else:
             tracker.reinit(img, pick.box)
         self.ctx.verifier.reset(img, pick.box)
         if not ever:
             self.ctx.appearance.learn(img, pick.box)
         else:
-            self.ctx.counters.reacquisitions += self.get(TARGET_STATUS) in ("unseen", "lost")
+            self.ctx.counters.reacquisitions += self.get(TARGET_STATUS) in UNSEEN_STATES
             self.ctx.counters.reinitialisations += 1
         self.set(TARGET_EVER_SEEN, True)
         self.set(TARGET_LOCKED, True)
         self.set(TARGET_BOX, tuple(float(v) for v in pick.box))
         self.set(TARGET_SOURCE, "detector" if not ever else "reinit")
-        self.set(TARGET_STATUS, "reacquiring" if ever else "tracking")
-        self.set("target/misses", 0)
+        self.set(TARGET_STATUS, REACQUIRING if ever else TRACKING)
+        self.set(TARGET_LAST_SEEN_T, self.get(CLOCK))
         self.feedback_message = f"locked on {pick.label} {pick.score:.2f}"
         return Status.SUCCESS
 
 
 class NoTarget(MissionBehaviour):
-    """Neither tracker nor detector has the target this tick; after ``lost_after`` misses it is lost."""
+    """Neither tracker nor detector has the target this tick: waiting, coasting or lost
+    (``perception.target_state``)."""
 
-    READS = (TARGET_EVER_SEEN, "target/misses")
-    WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_STATUS, "target/misses")
+    READS = (CLOCK, TARGET_EVER_SEEN, TARGET_LAST_SEEN_T)
+    WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_STATUS)
 
     def update(self) -> Status:
-        misses = self.get("target/misses", 0) + 1
-        self.set("target/misses", misses)
         self.set(TARGET_BOX, None)
         self.set(TARGET_SOURCE, None)
-        if not self.get(TARGET_EVER_SEEN, False):
-            self.set(TARGET_STATUS, "waiting")
-            self.feedback_message = "waiting for a first detection"
-        else:
-            status = "lost" if misses >= self.ctx.config.tracking.lost_after else "unseen"
-            self.set(TARGET_STATUS, status)
-            self.feedback_message = f"target {status} ({misses} misses)"
+        ever = self.get(TARGET_EVER_SEEN, False)
+        unseen_s = self.get(CLOCK, 0.0) - self.get(TARGET_LAST_SEEN_T, -math.inf)
+        status = unseen_state(ever, unseen_s, self.ctx.config.target)
+        self.set(TARGET_STATUS, status)
+        self.feedback_message = "waiting for a first detection" if not ever else \
+            f"target {status} (unseen for {unseen_s:.2f} s)"
         return Status.SUCCESS
 
 
 class MarkTracking(MissionBehaviour):
-    READS = (TARGET_SOURCE,)
-    WRITES = (TARGET_STATUS, "target/misses")
+    READS = (CLOCK,)
+    WRITES = (TARGET_STATUS, TARGET_LAST_SEEN_T)
 
     def update(self) -> Status:
-        self.set(TARGET_STATUS, "tracking")
-        self.set("target/misses", 0)
+        self.set(TARGET_STATUS, TRACKING)
+        self.set(TARGET_LAST_SEEN_T, self.get(CLOCK))
         return Status.SUCCESS
 
 
@@ -333,7 +360,7 @@ class EstimateTarget(MissionBehaviour):
         self.set(TARGET_DEPTH, sample)
         self.set(TARGET_RAY, ray)
         est = None
-        if tf.estimate() is not None and tf.time_since_update(frame.t) <= self.ctx.config.recovery.coast_s:
+        if tf.estimate() is not None and estimate_is_fresh(tf.time_since_update(frame.t), self.ctx.config.target):
             est = tf.predict(frame.t)
         self.set(TARGET_ESTIMATE, est)
         if est is not None:
@@ -347,7 +374,7 @@ class MapObstacles(MissionBehaviour):
     """Free space by bearing from the depth image, with the floor and the target itself removed."""
 
     READS = (FRAME, TARGET_BOX, ROBOT_POSE, TARGET_DEPTH)
-    WRITES = (FREE_SPACE,)
+    WRITES = (FREE_SPACE, OBSTACLE_MEMORY)  # adds to the memory
 
     def update(self) -> Status:
         frame, box = self.get(FRAME), self.get(TARGET_BOX)
@@ -366,8 +393,9 @@ class MapObstacles(MissionBehaviour):
                 with np.errstate(invalid="ignore"):
                     region[region > sample.depth_m - 0.35] = np.nan
             free = free_space_from_depth(depth, self.ctx.camera, self.ctx.obstacle_config)
-            if self.ctx.obstacle_memory is not None:
-                self.ctx.obstacle_memory.add(frame.t, free.points_body, self.get(ROBOT_POSE))
+            memory = self.get(OBSTACLE_MEMORY)
+            if memory is not None:
+                memory.add(frame.t, free.points_body, self.get(ROBOT_POSE))
         self.set(FREE_SPACE, free)
         near = float(np.min(free.ranges_m)) if len(free.ranges_m) else math.inf
         self.feedback_message = f"nearest obstacle {near:.2f} m"
@@ -380,6 +408,7 @@ class UpdateMap(MissionBehaviour):
     last known position as an object in the map."""
 
     READS = (FRAME, FREE_SPACE, ROBOT_POSE, TARGET_LAST_KNOWN)
+    WRITES = (MAP_GRID, MAP_OBJECTS)  # updates both
 
     def __init__(self, name: str, ctx) -> None:
         super().__init__(name, ctx)
@@ -387,7 +416,7 @@ class UpdateMap(MissionBehaviour):
         self.last_known_t = None
 
     def update(self) -> Status:
-        grid = self.ctx.world_map
+        grid = self.get(MAP_GRID)
         if grid is None:
             return Status.SUCCESS
         frame, pose, free = self.get(FRAME), self.get(ROBOT_POSE), self.get(FREE_SPACE)
@@ -414,8 +443,9 @@ class UpdateMap(MissionBehaviour):
                 ends, hit = beam_ends(origin, angles, scan.ranges, info.range_max, grid.config.max_free_range_m)
                 grid.update_scan(origin, ends, hit)
         last = self.get(TARGET_LAST_KNOWN)
-        if last is not None and self.ctx.map_objects is not None and last[1] != self.last_known_t:
+        objects = self.get(MAP_OBJECTS)
+        if last is not None and objects is not None and last[1] != self.last_known_t:
             self.last_known_t = last[1]
-            self.ctx.map_objects.set_last_known_target(last[0], last[1])
+            objects.set_last_known_target(last[0], last[1])
         self.feedback_message = f"{grid.scans} updates"
         return Status.SUCCESS

@@ -8,11 +8,11 @@
     │   │   ├── Target (selector)     Luo Algorithm 1
     │   │   │   ├── KeepLock: IsLocked -> TrackStep (KCF) -> VerifyTrack (pHash, IoU) -> ConfirmLock -> MarkTracking
     │   │   │   ├── Acquire           detect, choose the target, (re-)initialise the tracker
-    │   │   │   └── NoTarget          count misses; report unseen, then lost
+    │   │   │   └── NoTarget          coasting, then lost (perception.target_state, [mission.target])
     │   │   ├── EstimateTarget        depth -> eq. 3-5 -> target filter
     │   │   ├── MapObstacles          free space from depth
     │   │   └── UpdateMap             occupancy grid (depth free space, laser); last known position
-    │   └── FrameSkipped
+    │   └── SkipFrame                 clear the per-frame keys; the target coasts
     ├── Fleet (sequence; only with a transport)
     │   ├── ShareObservation      publish own estimate / bearing ray and pose
     │   ├── GatherFleet           peers' messages; drop robots silent past the lease
@@ -21,9 +21,18 @@
         ├── Decide (selector)
         │   ├── Watchdog: Stale? -> Stop
         │   ├── Follow: TargetInSight? -> Follow
-        │   ├── Recover: TargetWasSeen? -> (memory) GoToLastKnown -> Search -> HoldLost
+        │   ├── Recover (sequence)
+        │   │   ├── TargetWasSeen?
+        │   │   └── RecoverOrHold (selector, memory)
+        │   │       ├── Retry x recovery.attempts
+        │   │       │   └── Attempt (sequence, memory): RecoveryAttempt -> GoToLastKnown -> Search
+        │   │       └── HoldLost              every attempt failed: mode "lost", hold still
         │   └── WaitForTarget (hold still, "detecting")
-        └── AvoidObstacles            staged filter on the chosen command
+        └── AvoidObstacles            filter on the chosen command; perception.avoidance's escalation
+
+Recover's stages are timed on the mission clock (``recovery.go_to_last_known_s``, ``recovery.search_s``);
+GoToLastKnown ends on arrival or time-out, Search fails when it has swept all round or its time is up.
+The moment the target is back (FollowTarget succeeds) the selector stops Recover, resetting every stage.
 """
 
 from __future__ import annotations
@@ -36,6 +45,7 @@ from behaviours.act import (
     Follow,
     GoToLastKnown,
     HoldLost,
+    RecoveryAttempt,
     Search,
     Stale,
     TargetInSight,
@@ -53,6 +63,7 @@ from behaviours.perceive import (
     MapObstacles,
     MarkTracking,
     NoTarget,
+    SkipFrame,
     TrackStep,
     UpdateMap,
     VerifyTrack,
@@ -60,6 +71,16 @@ from behaviours.perceive import (
 
 Sequence = py_trees.composites.Sequence
 Selector = py_trees.composites.Selector
+
+
+def build_recover(ctx: MissionContext) -> py_trees.behaviour.Behaviour:
+    """Go to the last known position, search; retry ``recovery.attempts`` times; then hold and report lost."""
+    attempt = Sequence("Attempt", memory=True, children=[
+        RecoveryAttempt("RecoveryAttempt", ctx), GoToLastKnown("GoToLastKnown", ctx), Search("Search", ctx)])
+    retry = py_trees.decorators.Retry("Retry", attempt, num_failures=ctx.config.recovery.attempts)
+    return Sequence("Recover", memory=False, children=[
+        TargetWasSeen("TargetWasSeen", ctx),
+        Selector("RecoverOrHold", memory=True, children=[retry, HoldLost("HoldLost", ctx)])])
 
 
 def build_mission_tree(ctx: MissionContext) -> py_trees.behaviour.Behaviour:
@@ -70,16 +91,11 @@ def build_mission_tree(ctx: MissionContext) -> py_trees.behaviour.Behaviour:
     pipeline = Sequence("Pipeline", memory=False, children=[
         CheckFrame("CheckFrame", ctx), Localise("Localise", ctx), target, EstimateTarget("EstimateTarget", ctx),
         MapObstacles("MapObstacles", ctx), UpdateMap("UpdateMap", ctx)])
-    perceive = Selector("Perceive", memory=False, children=[
-        pipeline, py_trees.behaviours.Success("FrameSkipped")])
-    recover = Sequence("Recover", memory=False, children=[
-        TargetWasSeen("TargetWasSeen", ctx),
-        Sequence("Stages", memory=True, children=[
-            GoToLastKnown("GoToLastKnown", ctx), Search("Search", ctx), HoldLost("HoldLost", ctx)])])
+    perceive = Selector("Perceive", memory=False, children=[pipeline, SkipFrame("SkipFrame", ctx)])
     decide = Selector("Decide", memory=False, children=[
         Sequence("Watchdog", memory=False, children=[Stale("Stale", ctx), Command("Stop", ctx, "stopped")]),
         Sequence("FollowTarget", memory=False, children=[TargetInSight("TargetInSight", ctx), Follow("Follow", ctx)]),
-        recover,
+        build_recover(ctx),
         Command("WaitForTarget", ctx, "detecting"),
     ])
     # a parallel ticks both every tick: the avoidance filter also sees the command of a recovery stage that

@@ -20,8 +20,11 @@ import numpy as np
 import py_trees
 
 from app.config import mission_config
-from app.mission import build_context, make_robot_run, run_mission, target_class_of, tick_robot
+from app.mission import run_mission
+from app.mission_loop import target_class_for
+from app.robot_runner import build_context, make_robot_run, tick_robot
 from bench.results import write_json
+from sim_fixtures.robot_io import scenario_target_class
 from sim_fixtures.scenario import load_scenario
 from sim_fixtures.simulator import Simulator
 
@@ -37,8 +40,8 @@ def _time_mode(scenario, config, frames, infos, repeats: int) -> dict:
     per_tick, stages = [], {}
     for _ in range(repeats):
         py_trees.blackboard.Blackboard.clear()
-        ctx = build_context(name, infos[name][config.camera], config, target_class_of(scenario, config),
-                            scenario.robot(name).start_pose)
+        target = target_class_for(config, scenario_target_class(scenario))
+        ctx = build_context(name, infos[name][config.camera], config, target, scenario.robot(name).start_pose)
         run = make_robot_run(ctx)
         for bundles in frames:
             t0 = time.perf_counter()

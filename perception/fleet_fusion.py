@@ -93,9 +93,11 @@ class FleetFusion:
     """Fuses the fleet's shared observations; one instance per robot, fed the same observations on every robot."""
 
     def __init__(self, mode: str = "map", max_age_s: float = 0.5, bearing_sigma_deg: float = 1.0,
-                 max_gap_m: float = 0.3, gate_m: float = 12.0, switch_penalty_m: float = 0.5) -> None:
-        self.fuser = MapFuser(mode=mode, prior="average", accuracy=SensorAccuracy(alpha=0.05, initial=0.01,
-                                                                                   floor=1e-6))
+                 max_gap_m: float = 0.3, gate_m: float = 12.0, switch_penalty_m: float = 0.5,
+                 blend: float = 0.5) -> None:
+        # blend: MapFuser's share of the learnt accuracy in each source's variance (0: its own covariance only)
+        self.fuser = MapFuser(mode=mode, prior="average", blend=blend,
+                              accuracy=SensorAccuracy(alpha=0.05, initial=0.01, floor=1e-6))
         self.assigner = Assigner(gate_m=gate_m, switch_penalty_m=switch_penalty_m)
         self.max_age_s = float(max_age_s)
         self.sigma_rad = math.radians(bearing_sigma_deg)

@@ -1,4 +1,4 @@
-"""Scenario data model: the TOML keys of ``shared/DESIGN.md`` as typed, validated dataclasses.
+"""Scenario data model: the scenario TOML keys (README, "Scenarios") as typed, validated dataclasses.
 
 A scenario is refused as a whole before anything runs: :func:`load_scenario` collects every
 problem (see :mod:`sim_fixtures.validate`) and raises :class:`ScenarioError` with one line each.

@@ -11,7 +11,8 @@ import py_trees
 import pytest
 
 from app.config import ConfigError, load_mission_config, mission_config
-from app.mission import build_context, run_mission
+from app.mission import run_mission
+from app.robot_runner import build_context
 from behaviours.act import GoToLastKnown, Search
 from behaviours.context import CLOCK, ROBOT_POSE, TARGET_LAST_KNOWN
 from perception.cameras import PinholeCamera
@@ -32,7 +33,9 @@ def _ctx(pose=(5.0, 5.0, 0.0)):
     py_trees.blackboard.Blackboard.clear()
     config = mission_config({})
     camera = PinholeCamera.from_hfov(640, 480, 90.0).info("left", (0.05, 0.03, 0.4), 0.0, "rgb", True)
-    return build_context("robot", camera, config, "person", pose, _NoDetector())
+    ctx = build_context("robot", camera, config, "person", pose, _NoDetector())
+    ctx.seed_blackboard()  # the map reaches the behaviours through the blackboard
+    return ctx
 
 
 def _wall(grid, a, b):

@@ -56,8 +56,8 @@ def test_the_picture_is_written_the_right_size_and_not_blank(run_dir, capsys) ->
 
 def test_lost_and_reacquired_events() -> None:
     lines = [{"target_box": b, "target_status": s} for b, s in
-             [(None, "waiting"), ([1, 2, 3, 4], "tracking"), ([1, 2, 3, 4], "tracking"), (None, "unseen"),
-              (None, "lost"), ([1, 2, 3, 4], "reacquiring"), (None, "unseen"), ([1, 2, 3, 4], "tracking")]]
+             [(None, "waiting"), ([1, 2, 3, 4], "tracking"), ([1, 2, 3, 4], "tracking"), (None, "coasting"),
+              (None, "lost"), ([1, 2, 3, 4], "reacquiring"), (None, "coasting"), ([1, 2, 3, 4], "tracking")]]
     ev = events(lines)
     assert ev.lost == [3, 6] and ev.reacquired == [5, 7]
 

@@ -30,7 +30,7 @@ def test_summary_is_one_line_per_tick_with_mode_target_and_error(trace, capsys) 
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 45 and lines[0].startswith("tick     0")
     assert "mode approaching" in lines[0] and "target tracking" in lines[0] and re.search(r"error +0\.\d+ m", lines[0])
-    assert "target unseen" in lines[LOSE_AT] and "source -" in lines[LOSE_AT]
+    assert "target coasting" in lines[LOSE_AT] and "source -" in lines[LOSE_AT]
     assert any("mode going_to_last_known" in ln for ln in lines[LOSE_AT:])
 
 
@@ -46,7 +46,7 @@ def test_tree_shows_the_whole_tree_first_then_what_changed_and_why(trace, capsys
     assert re.search(r"^ {10}x Acquire +FAILURE  no detection of the target$", lost, re.M)
     assert re.search(r"^ {10}x KeepLock +FAILURE$", lost, re.M)
     assert re.search(r"^ {8}= Target +SUCCESS$", lost, re.M), "an unchanged ancestor, for context"
-    assert re.search(r"^ {10}\+ NoTarget +SUCCESS  target unseen \(1 misses\)$", lost, re.M)
+    assert re.search(r"^ {10}\+ NoTarget +SUCCESS  target coasting \(unseen for 0\.07 s\)$", lost, re.M)
     assert "HoldLost" not in lost, "nodes that did not change are left out"
     running = [b for b in blocks.values() if re.search(r"\* GoToLastKnown +RUNNING  [\d.]+ m to the last known", b)]
     assert running, "the recovery stage shows as running with its feedback"

@@ -212,7 +212,7 @@ def test_tree_labels_carry_the_feedback_and_the_log_says_what_happened(scripted)
     changes = [ln for a, ln in zip(lines, lines[1:], strict=False) if a["mode"] != ln["mode"]]
     assert changes and all(any(k == ln["tick"] and f"-> {ln['mode']}" in txt and lvl == "INFO" for k, txt, lvl in log)
                            for ln in changes)
-    assert any(lvl == "WARN" and "target unseen" in txt for _, txt, lvl in log)
+    assert any(lvl == "WARN" and "target coasting" in txt for _, txt, lvl in log)
     board = rec.rows(f"/{bp.blackboard('tracker')}", "TextDocument:text")[LOSE_AT - 2][1][0]
     assert "`target/box`" in board and "TrackStep" in board
 
@@ -348,7 +348,7 @@ def test_ellipse_axes_agree_with_the_closed_form(a: float, c: float, rho: float)
 
 def test_tree_layout_never_crosses_edges_and_puts_depth_down() -> None:
     sc = _scenario()
-    from app.mission import build_context, make_robot_run
+    from app.robot_runner import build_context, make_robot_run
     from sim_fixtures.simulator import Simulator
 
     py_trees.blackboard.Blackboard.clear()

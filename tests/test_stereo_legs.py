@@ -154,7 +154,7 @@ def test_legs_config_validation(kw):
 
 def test_mission_config_chooses_the_stereo_centre():
     from app.config import ConfigError, mission_config
-    from app.mission import _ranging
+    from app.robot_runner import _ranging
 
     info = CameraInfo(name="ir_right", width=W, height=H, fx=FX, fy=FX, cx=CX, cy=239.5, model="pinhole")
     for centre in ("features", "legs"):

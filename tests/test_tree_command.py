@@ -40,7 +40,8 @@ def test_dot_source_has_every_node_and_edge_with_its_kind(root, capsys) -> None:
     assert len(re.findall(r"->", src)) == len(nodes) - 1
     shapes = {p.rsplit("/", 1)[-1]: (label, shape) for p, label, shape in declared}
     assert shapes["Perceive"] == ("Perceive\\nselector", "octagon")
-    assert shapes["Stages"] == ("Stages\\nsequence (memory)", "box")
+    assert shapes["Attempt"] == ("Attempt\\nsequence (memory)", "box")
+    assert shapes["Retry"][1] == "hexagon"
     assert shapes["IsLocked"] == ("IsLocked\\ncondition", "ellipse")
     assert shapes["Stop"] == ("Stop\\naction: Command", "box")
     assert shapes["Act"][1] == "parallelogram"

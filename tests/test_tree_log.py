@@ -49,7 +49,7 @@ def test_the_log_says_why_the_track_was_lost(ticks) -> None:
     assert by_name["TrackStep"]["status"] == "FAILURE"
     assert by_name["TrackStep"]["feedback"] == "tracker lost the target"
     assert by_name["Acquire"]["feedback"] == "no detection of the target"
-    assert by_name["NoTarget"]["status"] == "SUCCESS" and "unseen" in by_name["NoTarget"]["feedback"]
+    assert by_name["NoTarget"]["status"] == "SUCCESS" and "coasting" in by_name["NoTarget"]["feedback"]
 
 
 def test_run_mission_writes_the_tree_field_in_the_trace(tmp_path) -> None:

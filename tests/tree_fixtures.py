@@ -10,7 +10,8 @@ from typing import Any
 import py_trees
 
 from app.config import mission_config
-from app.mission import build_context, make_robot_run, run_mission, tick_robot
+from app.mission import run_mission
+from app.robot_runner import build_context, make_robot_run, tick_robot
 from sim_fixtures.builder import build_scenario, robot_target, tracker
 from sim_fixtures.scripted import ScriptedDetector, ScriptedTracker
 from sim_fixtures.simulator import Simulator

@@ -7,7 +7,7 @@ a band of the robot's mode against time with its legend. The error plot and the 
 one time axis.
 
 "Lost" is the first tick without the target's box after a tick with it; "reacquired" is the first
-tick with a box again after the status went ``unseen`` or ``lost``: the events the report's
+tick with a box again after the status went ``coasting`` or ``lost``: the events the report's
 ``reacquisitions`` counts. Both are marked where the target truly was (its estimate where the
 trace has no ground truth).
 """
@@ -22,6 +22,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from perception.target_state import UNSEEN_STATES
 from sim_fixtures.scenario import Obstacle, Scenario
 
 FONT = cv2.FONT_HERSHEY_SIMPLEX
@@ -49,14 +50,14 @@ class Events:
 
 
 def events(lines: Sequence[dict[str, Any]]) -> Events:
-    """Where the robot lost the target's box and where it got it back after an unseen/lost spell."""
+    """Where the robot lost the target's box and where it got it back after a coasting/lost spell."""
     lost, back = [], []
     had, gone = False, False
     for i, ln in enumerate(lines):
         has = ln.get("target_box") is not None
         if had and not has:
             lost.append(i)
-        if not has and ln.get("target_status") in ("unseen", "lost"):
+        if not has and ln.get("target_status") in UNSEEN_STATES:
             gone = True
         if has and gone:
             back.append(i)

@@ -1,0 +1,182 @@
+"""The onboard tick loop: frames in, one behaviour tree per robot, commands out, a trace line per robot per
+tick, and the report at the end.
+
+``run_robots`` knows the robots only through the robot I/O seam (``app.robot_io``): a frame source, a
+command sink and a clock. The simulator and fixture replay are two implementations of it
+(``sim_fixtures.robot_io``); this module never imports the simulator.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any, Protocol
+
+import py_trees
+from tqdm import tqdm
+
+from app.config import ConfigError, MissionConfig
+from app.robot_io import Clock, CommandSink, FlatOutClock, FrameSource
+from app.robot_runner import RobotRun, attach_fleet, build_context, calibrated_cameras, make_robot_run, tick_robot
+from app.run_metrics import summarise, truth_fields
+from app.transport.inprocess import InProcessBus, InProcessTransport
+from perception.frames import CameraInfo, FrameBundle
+
+
+class MissionObserver(Protocol):
+    """Something that watches a run (the rerun recorder): it never changes what the robots do.
+
+    ``world`` is the source's ``SourceInfo.world`` (the simulated scenario, or None on a real robot).
+    """
+
+    def start(self, world: Any, runs: dict[str, RobotRun], cameras: dict[str, dict[str, CameraInfo]]) -> None: ...
+
+    def tick(self, lines: dict[str, dict[str, Any]], bundles: Mapping[str, FrameBundle], runs: dict[str, RobotRun]
+             ) -> None: ...
+
+    def close(self, report: dict[str, Any]) -> None: ...
+
+
+TransportFactory = Callable[[str, Callable[[], float]], Any]
+
+
+def target_class_for(config: MissionConfig, source_class: str | None) -> str:
+    """The mission config's target class, else the one the source knows, else a person."""
+    return config.detector.target_class or source_class or "person"
+
+
+def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *, clock: Clock | None = None,
+               max_ticks: int | None = None, trace: Path | None = None, report: Path | None = None,
+               progress: bool = False, robots: Sequence[str] | None = None,
+               detector_factory: Callable[[str], Any] | None = None,
+               tracker_factory: Callable[[str], Callable[[], Any]] | None = None,
+               on_tick: Callable[[dict[str, Any], Mapping[str, FrameBundle]], None] | None = None,
+               before_tick: Callable[[str, FrameBundle], None] | None = None,
+               observers: Sequence[MissionObserver] = (),
+               transport_factory: TransportFactory | None = None) -> dict[str, Any]:
+    """Run every chosen robot's tree on the source's frames until it ends (or ``max_ticks``); send each
+    tick's commands to the sink; write the trace (JSON lines) and the report (JSON).
+
+    ``robots``: the robots this process runs (default: all the source has). ``transport_factory(robot,
+    clock)``: each robot's fleet transport; by default, with several robots and ``fleet.enabled``, they
+    share an in-process bus on the mission clock. ``observers`` see every robot's run before the first
+    tick, each tick's trace lines and bundles, and the final report.
+    """
+    py_trees.blackboard.Blackboard.clear()
+    info = source.info
+    clock = clock or FlatOutClock()
+    chosen = list(info.robots) if robots is None else list(robots)
+    unknown = sorted(set(chosen) - set(info.robots)) + sorted(set(config.robots) - set(info.robots))
+    if unknown:
+        raise ConfigError([f"no robot {r!r} in {info.name!r} (robots: {', '.join(info.robots)})" for r in unknown],
+                          "robots")
+    n = info.n_ticks if max_ticks is None else (max_ticks if info.n_ticks is None else min(max_ticks, info.n_ticks))
+    bundles = source.read()
+    mission_t = [bundles[chosen[0]].t if bundles and chosen and chosen[0] in bundles else 0.0]
+    runs, transports = _build_runs(info, config, chosen, mission_t, detector_factory, tracker_factory,
+                                   transport_factory)
+    cameras = {name: dict(d.cameras) for name, d in info.robots.items()}
+    for obs in observers:
+        obs.start(info.world, runs, cameras)
+    lines: list[dict[str, Any]] = []
+    loop_ms: list[float] = []
+    trace_f = trace.open("w") if trace else None
+    start = time.perf_counter()
+    bar = tqdm(total=n, desc=f"mission {info.name}", unit="tick", disable=not progress)
+    try:
+        k = 0
+        while bundles is not None and (n is None or k < n):
+            if k > 0:
+                bundles = source.read()
+                if bundles is None:
+                    break
+            lines_by_robot: dict[str, dict[str, Any]] = {}
+            t0 = time.perf_counter()
+            for name, run in runs.items():
+                b = bundles.get(name)
+                if b is None:
+                    continue
+                mission_t[0] = b.t
+                if before_tick:
+                    before_tick(name, b)
+                line = tick_robot(run, b)
+                truth_fields(line, b, run.ctx.config.camera)
+                lines_by_robot[name] = line
+            loop_ms.append(1000.0 * (time.perf_counter() - t0))
+            for name, line in lines_by_robot.items():
+                sink.send(name, tuple(line["cmd"]))
+                lines.append(line)
+                if trace_f:
+                    trace_f.write(json.dumps(line) + "\n")
+            if on_tick:
+                on_tick(lines_by_robot, bundles)
+            for obs in observers:
+                obs.tick(lines_by_robot, bundles, runs)
+            bar.update(1)
+            k += 1
+            clock.wait()
+    finally:
+        bar.close()
+        if trace_f:
+            trace_f.close()
+        for name in runs:
+            sink.stop(name)
+        for t in transports:
+            t.close()
+    out = _report(info, config, runs, lines, loop_ms, time.perf_counter() - start, clock.overruns)
+    for obs in observers:
+        obs.close(out)
+    if report:
+        report.parent.mkdir(parents=True, exist_ok=True)
+        report.write_text(json.dumps(out, indent=2) + "\n")
+    return out
+
+
+def _build_runs(info, config: MissionConfig, chosen: list[str], mission_t: list[float],
+                detector_factory, tracker_factory, transport_factory) -> tuple[dict[str, RobotRun], list[Any]]:
+    fleet_on = config.fleet.enabled and (transport_factory is not None or len(chosen) > 1)
+    if fleet_on and transport_factory is None:
+        bus = InProcessBus()
+
+        def transport_factory(robot: str, clock: Callable[[], float]) -> Any:
+            fc = config.for_robot(robot).fleet
+            return InProcessTransport(robot, bus, clock=clock, lease_s=fc.lease_s)
+    runs: dict[str, RobotRun] = {}
+    transports: list[Any] = []
+    for name in chosen:
+        rc = config.for_robot(name)
+        cams = dict(info.robots[name].cameras)
+        if rc.calibration:
+            cams = calibrated_cameras(cams, rc)
+        if rc.camera not in cams:
+            raise ConfigError([f"robot {name!r} has no camera {rc.camera!r} (has: {', '.join(sorted(cams))}); "
+                               f"set camera in [mission.robots.{name}]"], "camera")
+        det = detector_factory(name) if detector_factory else None
+        trk = tracker_factory(name) if tracker_factory else None
+        ctx = build_context(name, cams[rc.camera], rc, target_class_for(rc, info.target_class),
+                            info.robots[name].start_pose, det, trk, cameras=cams)
+        if fleet_on:
+            transports.append(transport_factory(name, lambda: mission_t[0]))
+            attach_fleet(ctx, transports[-1], getattr(transports[-1], "clock", lambda: mission_t[0]))
+        runs[name] = make_robot_run(ctx)
+    return runs, transports
+
+
+def _report(info, config: MissionConfig, runs: dict[str, RobotRun], lines: list[dict[str, Any]],
+            loop_ms: list[float], wall_s: float, overruns: int) -> dict[str, Any]:
+    counters = {name: vars(r.ctx.counters) for name, r in runs.items()}
+    for name, r in runs.items():
+        if r.ctx.transport is not None:
+            counters[name] = {**counters[name], "transport": r.ctx.transport.stats.as_dict()}
+    per_robot = {name: summarise([ln for ln in lines if ln["robot"] == name], loop_ms, wall_s, overruns,
+                                 counters[name], has_truth=info.has_truth) for name in runs}
+    first = next(iter(per_robot.values()), {})
+    return {"scenario": info.name, "seed": info.seed, **first, "robots": per_robot, "config": _config_dict(config)}
+
+
+def _config_dict(config: MissionConfig) -> dict[str, Any]:
+    import dataclasses
+
+    return dataclasses.asdict(config)

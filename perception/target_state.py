@@ -1,0 +1,41 @@
+"""The target's states and the horizons between them, defined once (the ``[mission.target]`` config section).
+
+    waiting      never seen yet
+    tracking     seen this tick (``reacquiring``: seen again this tick after a spell unseen, by the detector
+                 and the target's learnt look)
+    coasting     not seen for at most ``coast_s``: the target filter's prediction stands in for a
+                 measurement (the robot keeps following it)
+    lost         not seen for longer: no estimate; the mission tree's Recover subtree takes over (go to the
+                 last known position, search, retry, then hold), and the robot's mode says how far it got
+
+``forget_s`` is the target filter's memory: a measurement after a longer gap starts a new track where it
+is seen, instead of being gated against a prediction that has drifted far. Every horizon is on the
+mission clock (the frames' time), so it means the same in a fast simulation as on the robot.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+WAITING, TRACKING, REACQUIRING, COASTING, LOST = "waiting", "tracking", "reacquiring", "coasting", "lost"
+STATES = (WAITING, TRACKING, REACQUIRING, COASTING, LOST)
+UNSEEN_STATES = (COASTING, LOST)  # a box after one of these is a reacquisition
+
+
+@dataclass(frozen=True)
+class TargetStateConfig:
+    coast_s: float = 0.6  # predict the estimate this long after the last measurement; unseen longer: lost
+    forget_s: float = 3.0  # the target filter restarts its track on a measurement after a longer gap
+
+
+def unseen_state(ever_seen: bool, unseen_s: float, config: TargetStateConfig) -> str:
+    """The state of a target that was not seen this tick, ``unseen_s`` after it last was."""
+    if not ever_seen:
+        return WAITING
+    return COASTING if unseen_s <= config.coast_s else LOST
+
+
+def estimate_is_fresh(since_update_s: float, config: TargetStateConfig) -> bool:
+    """Whether the filter's prediction still stands for the target (``since_update_s`` after its last update)."""
+    return math.isfinite(since_update_s) and since_update_s <= config.coast_s
