@@ -1,0 +1,255 @@
+"""AvoidObstacles alone: a filter on the command chosen this tick, over a FreeSpace built by free_space_from_depth
+from a synthetic z-depth image (a flat wall facing the camera at a known depth, across the whole view or half of
+it), and over the obstacle memory (OBSTACLE_MEMORY) for what is out of view.
+
+The camera (tests/behaviours/conftest.py) is level, 0.05 m ahead of the robot centre and 0.4 m up, so a wall at
+z-depth D stands D + 0.05 m ahead of the centre. With the defaults (robot radius 0.19 m, danger_m 0.45, slow_m
+0.9) a wall up to 0.64 m ahead of the centre is in danger (D <= 0.59), up to 1.09 m in the slowing band.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+import pytest
+
+from behaviours.act import AvoidObstacles
+from behaviours.context import AVOID_STAGE, CLOCK, CMD_VELOCITY, FREE_SPACE, MODE, OBSTACLE_MEMORY, ROBOT_POSE
+from perception.avoidance import BACK_OFF, CLEAR, OTHER_SIDE, STEER, STOP
+from perception.obstacles import FreeSpace, ObstacleMemory, free_space_from_depth
+from tests.behaviours.conftest import Board, tick
+
+Status = py_trees.common.Status
+CHOSEN = (0.4, 0.0, 0.1)  # what Decide chose this tick (driving forward, turning a little)
+OPEN = 5.0  # a wall beyond max_range_m (4 m): seen, and free
+
+
+def free_space(ctx, left: float, right: float | None = None) -> FreeSpace:
+    """A wall at z-depth ``left`` over the image's left half and ``right`` over its right half (body frame: the
+    left half of the image is the robot's left, positive bearings)."""
+    cam = ctx.camera
+    depth = np.empty((cam.height, cam.width))
+    depth[:, : cam.width // 2] = left
+    depth[:, cam.width // 2:] = left if right is None else right
+    return free_space_from_depth(depth, cam, ctx.obstacle_config)
+
+
+def board_for(ctx, free: FreeSpace | None, t: float = 0.0, pose=(0.0, 0.0, 0.0)) -> Board:
+    board = Board(ctx)
+    board.write(**{FREE_SPACE: free, CLOCK: t, ROBOT_POSE: np.array(pose, dtype=float)})
+    return board
+
+
+def choose(board: Board, cmd=CHOSEN, mode: str = "approaching") -> None:
+    """What Decide writes every tick before the filter."""
+    board.write(**{CMD_VELOCITY: cmd, MODE: mode})
+
+
+def filtered(node, board: Board, cmd=CHOSEN, mode: str = "approaching", t: float | None = None):
+    if t is not None:
+        board[CLOCK] = t
+    choose(board, cmd, mode)
+    status = tick(node)
+    return status, board[CMD_VELOCITY], board[MODE], board[AVOID_STAGE]
+
+
+def test_the_synthetic_walls_are_where_they_were_put(make_ctx) -> None:
+    ctx = make_ctx()
+    a = ctx.config.avoid
+    assert (a.danger_m, a.slow_m, ctx.obstacle_config.robot_radius_m) == (0.45, 0.9, 0.19)
+    width = 2 * 0.19 + 2 * a.side_margin_m
+    wall = free_space(ctx, 0.8)
+    assert wall.nearest(-0.05, 0.05) == pytest.approx(0.85, abs=0.01)
+    assert wall.clear_ahead(width, 0.19 + a.danger_m) and not wall.clear_ahead(width, 0.19 + a.slow_m)
+    assert not free_space(ctx, 0.5).clear_ahead(width, 0.19 + a.danger_m)
+    open_view = free_space(ctx, OPEN)
+    assert not open_view.unknown.any() and np.isinf(open_view.ranges_m).all()
+
+
+# ------------------------------------------------------------------------------------------------ clear
+@pytest.mark.parametrize("depth", [OPEN, 2.0, 1.1])
+def test_a_clear_corridor_lets_the_command_pass_unchanged(make_ctx, depth: float) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, depth))
+    status, cmd, mode, stage = filtered(node, board)
+    assert status == Status.SUCCESS
+    assert cmd == CHOSEN and mode == "approaching" and stage == CLEAR
+
+
+def test_without_a_free_space_map_nothing_is_filtered(make_ctx) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, None)
+    assert filtered(node, board) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)
+
+
+@pytest.mark.parametrize("cmd", [(0.0, 0.0, 0.0), (0.02, 0.0, 0.5), (-0.3, 0.0, 0.0), (0.0, 0.0, -1.2)])
+@pytest.mark.parametrize("depth", [0.3, 0.8])
+def test_not_driving_forward_nothing_is_filtered(make_ctx, cmd, depth: float) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, depth))
+    assert filtered(node, board, cmd=cmd, mode="tracking") == (Status.SUCCESS, cmd, "tracking", CLEAR)
+    assert not node.escalation.active
+
+
+# ------------------------------------------------------------------------------------------------ steer
+@pytest.mark.parametrize(("left", "right", "turn"), [(3.0, 0.8, 1.0), (0.8, 3.0, -1.0)])
+def test_blocked_within_slow_m_slows_and_steers_toward_free_space(make_ctx, left, right, turn: float) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    free = free_space(ctx, left, right)
+    board = board_for(ctx, free)
+    status, (vx, vy, wz), mode, stage = filtered(node, board)
+    assert status == Status.SUCCESS
+    assert mode == "avoiding" and stage == STEER
+    # slowed by how far into the slowing band the wall is: (0.85 - 0.19 - 0.45) / 0.45 of the speed
+    assert vx == pytest.approx(CHOSEN[0] * (0.85 - 0.19 - 0.45) / 0.45, abs=0.02) and vy == 0.0
+    best = free.best_heading(0.0, 0.19 + 0.9)
+    assert best is not None and np.sign(best) == turn
+    assert wz == pytest.approx(2.0 * best) and np.sign(wz) == turn  # toward the open half
+    assert "slowing, turning " + ("left" if turn > 0 else "right") in node.feedback_message
+    assert not node.escalation.active
+
+
+def test_steer_keeps_at_least_a_fifth_of_the_speed(make_ctx) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, 3.0, 0.66))  # 0.71 m ahead: just outside danger (0.64)
+    _, (vx, _, wz), mode, stage = filtered(node, board)
+    assert (mode, stage) == ("avoiding", STEER)
+    assert vx == pytest.approx(0.2 * CHOSEN[0]) and wz > 0
+
+
+def test_steer_with_no_free_heading_in_view_turns_to_the_escalations_side(make_ctx) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    free = free_space(ctx, 0.8)  # a wall across the whole view
+    assert free.best_heading(0.0, 0.19 + 0.9) is None
+    board = board_for(ctx, free)
+    _, (vx, _, wz), mode, stage = filtered(node, board)
+    assert (mode, stage) == ("avoiding", STEER)
+    assert 0.0 < vx < CHOSEN[0] and wz == pytest.approx(0.9 * node.escalation.side)
+
+
+# ------------------------------------------------------------------------------------------------ escalation
+AVOID = {"avoid": {"stop_s": 0.5, "back_off_s": 1.25}}  # binary fractions: stages change on exact ticks
+T0, DT = 10.0, 0.125
+
+
+@pytest.mark.parametrize(("left", "right", "side"), [(3.0, 0.5, 1.0), (0.5, 3.0, -1.0)])
+def test_blocked_within_danger_m_stops_backs_off_turns_to_the_roomier_side_then_clears(
+        make_ctx, left: float, right: float, side: float) -> None:
+    ctx = make_ctx(AVOID)
+    a = ctx.config.avoid
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, left, right), t=T0)
+    expected = [(STOP, (0.0, 0.0, 0.0))] * 4 + [(BACK_OFF, (-a.back_off_speed_mps, 0.0, 0.0))] * 10 \
+        + [(OTHER_SIDE, (0.0, 0.0, 0.9 * side))] * 10
+    seen = []
+    for k, (stage, cmd) in enumerate(expected):
+        t = T0 + k * DT
+        if stage == OTHER_SIDE:  # turning away: the wall leaves the view
+            board[FREE_SPACE] = free_space(ctx, OPEN)
+        # Decide's choice changes under it (also not forward): the escalation owns the command anyway
+        chosen = CHOSEN if k % 2 == 0 else (0.0, 0.0, -0.4)
+        status, got, mode, got_stage = filtered(node, board, cmd=chosen, t=t)
+        assert status == Status.SUCCESS
+        assert (got_stage, got, mode) == (stage, cmd, "avoiding"), t
+        assert node.feedback_message == f"avoiding: {stage.replace('_', ' ')}"
+        seen.append(got_stage)
+    assert seen.index(BACK_OFF) * DT == a.stop_s and (seen.index(OTHER_SIDE) - seen.index(BACK_OFF)) * DT == \
+        a.back_off_s
+    # stop_s + 2 * back_off_s after it began: over, and the chosen command passes again
+    status, cmd, mode, stage = filtered(node, board, t=T0 + a.stop_s + 2 * a.back_off_s)
+    assert (status, cmd, mode, stage) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)
+    assert not node.escalation.active
+    assert filtered(node, board, t=T0 + 3.125) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)
+
+
+def test_a_wall_still_there_after_the_escalation_starts_it_again(make_ctx) -> None:
+    ctx = make_ctx(AVOID)
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, 3.0, 0.5), t=T0)
+    for k in range(24):
+        filtered(node, board, t=T0 + k * DT)
+    assert board[AVOID_STAGE] == OTHER_SIDE
+    filtered(node, board, t=T0 + 3.0)  # the escalation is over on this tick
+    status, cmd, mode, stage = filtered(node, board, t=T0 + 3.125)
+    assert (status, cmd, mode, stage) == (Status.SUCCESS, (0.0, 0.0, 0.0), "avoiding", STOP)
+    assert T0 + 3.0 <= node.escalation.since <= T0 + 3.125  # a fresh escalation, with its whole stop ahead
+
+
+@pytest.mark.xfail(strict=True, reason="bug: behaviours/act.py AvoidObstacles.update returns _escalate() as soon as "
+                   "the escalation is active; on the tick the escalation ends (step() -> None) the chosen command "
+                   "passes without being checked against the free space, so a forward command drives for one tick "
+                   "at a wall still within danger_m")
+def test_the_tick_the_escalation_ends_does_not_drive_at_a_wall_still_in_danger(make_ctx) -> None:
+    ctx = make_ctx(AVOID)
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, 3.0, 0.5), t=T0)
+    for k in range(24):
+        filtered(node, board, t=T0 + k * DT)
+    status, (vx, _, _), mode, stage = filtered(node, board, t=T0 + 3.0)
+    assert vx <= 0.0 and mode == "avoiding", (vx, mode, stage)
+
+
+def test_the_escalation_survives_from_tick_to_tick_in_the_tree(make_ctx) -> None:
+    """py_trees calls initialise() on every tick after a SUCCESS: the escalation must not be reset there."""
+    ctx = make_ctx(AVOID)
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, 0.5), t=T0)
+    assert filtered(node, board)[3] == STOP
+    board[FREE_SPACE] = free_space(ctx, OPEN)
+    assert filtered(node, board, t=T0 + 0.25)[3] == STOP
+    assert filtered(node, board, t=T0 + 0.5)[1:] == ((-0.15, 0.0, 0.0), "avoiding", BACK_OFF)
+
+
+# ------------------------------------------------------------------------------------------------ memory
+def remember(ctx, points_body, pose=(0.0, 0.0, 0.0), t: float = 0.0) -> ObstacleMemory:
+    memory = ObstacleMemory()
+    memory.add(t, np.array(points_body, dtype=float), pose)
+    return memory
+
+
+@pytest.mark.parametrize("pose", [(0.0, 0.0, 0.0), (2.0, 1.0, 1.5707963267948966)])
+def test_remembered_obstacles_out_of_view_also_block(make_ctx, pose) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    free = free_space(ctx, OPEN)  # the camera sees nothing ahead
+    assert free.blind_m > 0.45
+    # a low box 0.4 m ahead of the centre, under the camera's view of the floor (blind_m about 0.58 m)
+    board = board_for(ctx, free, t=T0, pose=pose)
+    board[OBSTACLE_MEMORY] = remember(ctx, [(0.4, 0.0), (0.42, 0.06), (0.4, -0.06)], pose=pose)
+    status, cmd, mode, stage = filtered(node, board, t=T0)
+    assert status == Status.SUCCESS
+    assert (cmd, mode, stage) == ((0.0, 0.0, 0.0), "avoiding", STOP)
+    assert node.escalation.active and node.escalation.side == 1.0  # nothing in view on either side: left
+
+
+def test_remembered_obstacles_beside_the_view_block_too(make_ctx) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, OPEN), t=T0)
+    board[OBSTACLE_MEMORY] = remember(ctx, [(0.3, 0.31), (0.32, 0.33), (0.28, 0.3)])  # at 46 degrees
+    assert filtered(node, board)[1:] == ((0.0, 0.0, 0.0), "avoiding", STOP)
+
+
+def test_remembered_obstacles_in_view_are_judged_by_the_current_view(make_ctx) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, OPEN), t=T0)
+    # someone stood 0.8 m ahead and walked away: the depth image shows the corridor clear
+    board[OBSTACLE_MEMORY] = remember(ctx, [(0.8, 0.0), (0.82, 0.05), (0.8, -0.05)])
+    assert filtered(node, board) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)
+
+
+def test_an_empty_or_missing_memory_blocks_nothing(make_ctx) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, OPEN))
+    board[OBSTACLE_MEMORY] = ObstacleMemory()
+    assert filtered(node, board) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)
+    board[OBSTACLE_MEMORY] = None
+    assert filtered(node, board) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)

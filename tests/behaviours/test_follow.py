@@ -1,0 +1,223 @@
+"""TargetInSight and Follow alone: the standoff held by range, the turn before driving, the modes, rotate_only,
+and the bearing-only cases (a ray of an omnidirectional camera, or a box's pixel)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import py_trees
+import pytest
+
+from behaviours.act import Follow, TargetInSight
+from behaviours.context import (
+    CMD_VELOCITY,
+    FLEET_ASSIGNMENT,
+    FLEET_ESTIMATE,
+    MODE,
+    ROBOT_POSE,
+    TARGET_BOX,
+    TARGET_ESTIMATE,
+    TARGET_RAY,
+    TARGET_STATUS,
+)
+from perception.fleet_fusion import FleetEstimate
+from perception.triangulation import Ray
+from tests.behaviours.conftest import Board, tick
+
+Status = py_trees.common.Status
+BOX = (300.0, 200.0, 40.0, 120.0)
+
+
+def estimate(x: float, y: float):
+    return (np.array([x, y]), np.eye(2) * 0.01)
+
+
+def fleet_estimate(x: float, y: float) -> FleetEstimate:
+    return FleetEstimate(xy=np.array([x, y]), cov=np.eye(2) * 0.02, t=0.0, sources={"other": 1.0})
+
+
+def follow(ctx, pose=(0.0, 0.0, 0.0), **keys):
+    """Tick a fresh Follow with the pose and ``keys`` on the board: (status, command, mode, feedback)."""
+    node = Follow("Follow", ctx)
+    board = Board(ctx)
+    board[ROBOT_POSE] = np.array(pose, dtype=float)
+    board.write(**keys)
+    status = tick(node)
+    return status, board[CMD_VELOCITY], board[MODE], node.feedback_message
+
+
+# ------------------------------------------------------------------------------------------------ TargetInSight
+@pytest.mark.parametrize(("keys", "seen"), [
+    ({}, False),
+    ({TARGET_BOX: BOX}, True),
+    ({TARGET_ESTIMATE: estimate(3.0, 0.0)}, True),
+    ({TARGET_BOX: BOX, TARGET_ESTIMATE: estimate(3.0, 0.0)}, True),
+    ({FLEET_ESTIMATE: fleet_estimate(3.0, 1.0)}, True),  # fleet.follow_fleet is on by default
+    ({TARGET_BOX: None, TARGET_ESTIMATE: None, FLEET_ESTIMATE: None}, False),
+])
+def test_target_in_sight(make_ctx, keys: dict, seen: bool) -> None:
+    ctx = make_ctx()
+    Board(ctx).write(**keys)
+    node = TargetInSight("TargetInSight", ctx)
+    assert tick(node) == (Status.SUCCESS if seen else Status.FAILURE)
+
+
+def test_the_fleets_estimate_counts_only_with_follow_fleet(make_ctx) -> None:
+    ctx = make_ctx({"fleet": {"follow_fleet": False}})
+    Board(ctx)[FLEET_ESTIMATE] = fleet_estimate(3.0, 1.0)
+    assert tick(TargetInSight("TargetInSight", ctx)) == Status.FAILURE
+    ctx = make_ctx()
+    Board(ctx)[FLEET_ESTIMATE] = fleet_estimate(3.0, 1.0)
+    node = TargetInSight("TargetInSight", ctx)
+    assert tick(node) == Status.SUCCESS and node.feedback_message == "the fleet sees it"
+
+
+# ------------------------------------------------------------------------------------------------ Follow: range
+def test_far_target_straight_ahead_drives_at_full_speed_approaching(make_ctx) -> None:
+    ctx = make_ctx()
+    f = ctx.config.follow
+    status, cmd, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(4.0, 0.0), TARGET_BOX: BOX})
+    assert status == Status.SUCCESS
+    assert cmd == pytest.approx((f.max_speed_mps, 0.0, 0.0))
+    assert mode == "approaching"
+
+
+@pytest.mark.parametrize(("rng", "v"), [
+    (1.5, 0.0),  # at the standoff: hold
+    (1.75, 0.6 * 0.25),  # a little beyond: k_linear * (range - standoff)
+    (1.2, 0.6 * -0.3),  # a little nearer: back away gently
+    (1.0, -0.3),
+    (0.79, -0.3),  # below min_distance_m: back away
+    (0.3, -0.3),
+])
+def test_holds_the_standoff(make_ctx, rng: float, v: float) -> None:
+    ctx = make_ctx()
+    f = ctx.config.follow
+    assert (f.standoff_m, f.min_distance_m, f.k_linear) == (1.5, 0.8, 0.6)
+    status, cmd, mode, feedback = follow(ctx, **{TARGET_ESTIMATE: estimate(rng, 0.0)})
+    assert status == Status.SUCCESS
+    assert cmd == pytest.approx((v, 0.0, 0.0), abs=1e-9)
+    assert mode == "tracking" and feedback.startswith(f"tracking: range {round(rng, 2)} m")
+
+
+def test_speed_is_scaled_by_range_below_twice_the_standoff(make_ctx) -> None:
+    ctx = make_ctx({"follow": {"k_linear": 5.0}})
+    _, cmd, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(2.0, 0.0)})
+    assert cmd[0] == pytest.approx(0.45 * 2.0 / 3.0)  # max_speed_mps * range / (2 * standoff)
+    assert mode == "approaching"
+
+
+def test_range_and_bearing_are_from_the_robots_pose(make_ctx) -> None:
+    ctx = make_ctx()
+    # robot at (1, 1) facing +y; the target 1.75 m straight ahead of it
+    _, cmd, mode, _ = follow(ctx, pose=(1.0, 1.0, math.pi / 2), **{TARGET_ESTIMATE: estimate(1.0, 2.75)})
+    assert cmd == pytest.approx((0.6 * 0.25, 0.0, 0.0), abs=1e-9)
+    assert mode == "tracking"
+    # and 1 m to its right: turn right
+    _, cmd, _, _ = follow(ctx, pose=(1.0, 1.0, math.pi / 2), **{TARGET_ESTIMATE: estimate(2.0, 1.0)})
+    assert cmd[0] == pytest.approx(0.0, abs=1e-9) and cmd[2] == pytest.approx(-1.2)
+
+
+# ------------------------------------------------------------------------------------------------ Follow: bearing
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_turns_toward_the_bearing_before_driving(make_ctx, side: float) -> None:
+    ctx = make_ctx()
+    f = ctx.config.follow
+    # beside it (90 degrees): turn at the yaw-rate limit, no forward speed at all
+    _, cmd, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(0.0, side * 4.0)})
+    assert cmd[0] == pytest.approx(0.0, abs=1e-9) and cmd[1] == 0.0
+    assert cmd[2] == pytest.approx(side * f.max_yaw_rate_rps)
+    # 20 degrees off: turn by k_yaw * bearing, forward speed cut by cos(1.5 * bearing)
+    b = math.radians(20.0)
+    _, cmd, mode, feedback = follow(ctx, **{TARGET_ESTIMATE: estimate(4.0 * math.cos(b), side * 4.0 * math.sin(b))})
+    assert cmd[2] == pytest.approx(side * f.k_yaw * b)
+    assert cmd[0] == pytest.approx(f.max_speed_mps * math.cos(1.5 * b))
+    assert mode == "approaching" and feedback.endswith(f"bearing {side * 20:.0f} deg")
+    # behind it: turn, do not drive
+    _, cmd, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(-3.0, side * 0.1)})
+    assert cmd[0] == pytest.approx(0.0, abs=1e-9) and abs(cmd[2]) == pytest.approx(f.max_yaw_rate_rps)
+
+
+def test_backing_away_also_waits_for_the_turn(make_ctx) -> None:
+    ctx = make_ctx()
+    _, cmd, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(0.0, 0.5)})  # 0.5 m away, to the left
+    assert cmd[0] == pytest.approx(0.0, abs=1e-9) and cmd[2] > 0
+
+
+# ------------------------------------------------------------------------------------------------ Follow: modes
+def test_mode_reacquiring_when_the_target_status_says_so(make_ctx) -> None:
+    ctx = make_ctx()
+    _, cmd, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(4.0, 0.0), TARGET_STATUS: "reacquiring"})
+    assert mode == "reacquiring" and cmd[0] == pytest.approx(0.45)
+    _, _, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(4.0, 0.0), TARGET_STATUS: "tracking"})
+    assert mode == "approaching"
+
+
+def test_following_the_fleets_estimate_when_it_has_none_of_its_own(make_ctx) -> None:
+    ctx = make_ctx()
+    _, cmd, mode, _ = follow(ctx, **{FLEET_ESTIMATE: fleet_estimate(4.0, 0.0)})
+    assert mode == "following_fleet" and cmd == pytest.approx((0.45, 0.0, 0.0))
+    # its own estimate wins over the fleet's
+    _, cmd, mode, _ = follow(ctx, **{FLEET_ESTIMATE: fleet_estimate(4.0, 0.0), TARGET_ESTIMATE: estimate(1.5, 0.0)})
+    assert mode == "tracking" and cmd == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)
+
+
+def test_without_follow_fleet_the_fleets_estimate_is_not_driven_to(make_ctx) -> None:
+    ctx = make_ctx({"fleet": {"follow_fleet": False}})
+    b = 0.25
+    u = ctx.camera.cx - ctx.camera.fx * math.tan(b) - 20.0  # box centre 0.25 rad left of the axis
+    _, cmd, mode, _ = follow(ctx, **{FLEET_ESTIMATE: fleet_estimate(4.0, -2.0), TARGET_BOX: (u, 200.0, 40.0, 120.0)})
+    assert mode == "tracking" and cmd == pytest.approx((0.0, 0.0, 1.8 * b))  # its own box's bearing
+
+
+def test_observing_when_the_target_is_assigned_to_another_robot(make_ctx) -> None:
+    ctx = make_ctx()
+    keys = {TARGET_ESTIMATE: estimate(4.0, 1.0)}
+    _, cmd, mode, _ = follow(ctx, **keys, **{FLEET_ASSIGNMENT: {"target": "other"}})
+    assert mode == "observing"
+    assert cmd[0] == 0.0 and cmd[2] == pytest.approx(1.8 * math.atan2(1.0, 4.0))  # keeps it in view
+    _, cmd, mode, _ = follow(ctx, **keys, **{FLEET_ASSIGNMENT: {"target": ctx.robot}})
+    assert mode == "approaching" and cmd[0] > 0.3
+    _, _, mode, _ = follow(ctx, **keys, **{FLEET_ASSIGNMENT: {}})
+    assert mode == "approaching"
+
+
+def test_rotate_only_turns_without_driving(make_ctx) -> None:
+    ctx = make_ctx({"follow": {"rotate_only": True}})
+    for xy in ((4.0, 1.0), (0.3, 0.1), (1.5, 0.0)):
+        _, cmd, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(*xy)})
+        assert cmd == pytest.approx((0.0, 0.0, 1.8 * math.atan2(xy[1], xy[0])))
+        assert mode == "tracking"
+
+
+# ------------------------------------------------------------------------------------------------ bearing only
+def test_bearing_only_from_a_ray(make_ctx) -> None:
+    ctx = make_ctx()
+    world = 0.5  # the ray's world bearing; the robot faces 0.3: 0.2 rad to its left
+    ray = Ray(np.array([1.0, 2.0, 0.4]), np.array([math.cos(world), math.sin(world), 0.0]))
+    status, cmd, mode, feedback = follow(ctx, pose=(1.0, 2.0, 0.3), **{TARGET_RAY: ray, TARGET_BOX: BOX})
+    assert status == Status.SUCCESS
+    assert cmd == pytest.approx((0.0, 0.0, 1.8 * 0.2))  # no range: turn only
+    assert mode == "tracking" and feedback == "tracking: range None m, bearing 11 deg"
+
+
+@pytest.mark.parametrize("bearing", [0.2, -0.2, 0.0])
+def test_bearing_only_from_the_box_pixel(make_ctx, bearing: float) -> None:
+    ctx = make_ctx()
+    cam = ctx.camera
+    u = cam.cx - cam.fx * math.tan(bearing)  # the box centre's column (left of the centre: positive bearing)
+    box = (u - 20.0, 200.0, 40.0, 120.0)
+    status, cmd, mode, _ = follow(ctx, **{TARGET_BOX: box})
+    assert status == Status.SUCCESS
+    assert cmd == pytest.approx((0.0, 0.0, 1.8 * bearing), abs=1e-9)
+    assert mode == "tracking"
+
+
+def test_bearing_from_the_box_of_a_camera_mounted_sideways(make_ctx) -> None:
+    ctx = make_ctx()
+    ctx.camera = dataclasses.replace(ctx.camera, yaw_rad=math.pi / 2)
+    box = (ctx.camera.cx - 20.0, 200.0, 40.0, 120.0)  # centred in a camera looking left
+    _, cmd, _, _ = follow(ctx, **{TARGET_BOX: box})
+    assert cmd == pytest.approx((0.0, 0.0, ctx.config.follow.max_yaw_rate_rps))
