@@ -114,7 +114,12 @@ class FleetConfig:
     enabled: bool = True  # share estimates when the mission runs several robots or a transport is named
     transport: str = "inprocess"  # inprocess | zenoh (see app.transport.registry)
     fusion: str = "map"  # map (product of Gaussians, TMF eq. 10-12) | ci (covariance intersection)
-    blend: float = 0.5  # share of the online-learnt accuracy in each source's variance, 0..1 (0: own covariance)
+    # MAP: each source's variance is blend x its online-learnt accuracy (SensorAccuracy) + (1 - blend) x its own
+    # covariance, 0..1. 0.5 measured best (issue 17, fleet_relay seeds 7/41/123, tmf_two_robots 150 ticks seeds
+    # 5/31/77): mean fused RMSE 0.059/0.027 m, NEES 3.8/1.2; own covariances only (0, the TMF experiment's choice)
+    # 0.061/0.036 m with NEES 13/20 (the target filter's covariance is overconfident); 0.25 0.060/0.030 m, NEES
+    # 5.4/3.1; 0.75 0.062/0.033 m, NEES 3.4/0.8; 1 0.078/0.036 m (the sources' own relative precision lost)
+    blend: float = 0.5
     max_age_s: float = 0.5  # peers' estimates older than this are not fused
     lease_s: float = 1.0  # a robot silent this long drops out of the fusion and the assignment
     bearing_sigma_deg: float = 1.0  # angular noise of a bearing ray, for the triangulation's covariance

@@ -8,7 +8,8 @@ agree on the estimate and on the assignment without a leader:
   from two different robots (TMF eq. 4-5; the O-D ray with the stereo camera's ray), with a first-order
   covariance from the bearings' angular noise;
 * fusion: :class:`perception.fusion.MapFuser` (MAP, TMF eq. 10-12, or covariance intersection), each source's
-  variance learnt online from its agreement with the fused result;
+  variance ``blend`` x the one learnt online from its agreement with the fused result + ``(1 - blend)`` x its own
+  covariance (``fleet.blend``, 0.5: the target filter's own covariances alone are overconfident);
 * assignment: :class:`perception.assignment.Assigner` (Hungarian, gating, switching penalty; eq. 13 when there
   is one target).
 """
