@@ -322,8 +322,15 @@ class AvoidObstacles(MissionBehaviour):
         a = self.ctx.config.avoid
         free = self.get(FREE_SPACE)
         vx, vy, wz = self.get(CMD_VELOCITY, STOP)
+        if self.get(MODE) == "stopped":  # the watchdog stopped the robot: its view is stale, nothing to drive on
+            self.escalation.reset()
+            self.set(AVOID_STAGE, CLEAR)
+            return Status.SUCCESS
         if self.escalation.active:
-            return self._escalate()
+            status = self._escalate()
+            if self.escalation.active:
+                return status
+            # the escalation ended this tick: the chosen command is checked like any other
         if free is None or vx <= 0.02:  # not driving forward: nothing to filter
             self.set(AVOID_STAGE, CLEAR)
             return Status.SUCCESS

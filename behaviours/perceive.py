@@ -168,6 +168,8 @@ class VerifyTrack(MissionBehaviour):
         frame, box = self.get(FRAME), self.get(TARGET_BOX)
         img = frame.images[self.ctx.config.camera]
         cfg = self.ctx.config.tracking
+        if self.ctx.verifier.frames_since_reset == 0:  # a new lock: odd looks before it do not count against it
+            self.looks_wrong = 0
         with Stopwatch(self.ctx, "verify"):
             res = self.ctx.verifier.check(img, box)
             # Algorithm 1 compares with the last accepted patch only, so a slow slide onto the background passes

@@ -40,14 +40,19 @@ class AvoidEscalation:
         """Advance by the mission clock; the command of the current stage, or None once it is over (``clear``)."""
         if not self.active:
             return None
-        held = now - self.since
-        limit = self.stop_s if self.stage == STOP else self.back_off_s
-        if held >= limit:
+        # a stage ends at its boundary, not at the tick that notices it: after a late tick (or a gap in the
+        # frames) the escalation is where its times say, and it is over once their sum has passed
+        while self.active and now - self.since >= self._limit():
+            self.since += self._limit()
             nxt = ESCALATION.index(self.stage) + 1
-            self.stage, self.since = (ESCALATION[nxt], now) if nxt < len(ESCALATION) else (CLEAR, now)
-            if self.stage == CLEAR:
-                return None
-        return self.command()
+            self.stage = ESCALATION[nxt] if nxt < len(ESCALATION) else CLEAR
+        return self.command() if self.active else None
+
+    def reset(self) -> None:
+        self.stage = CLEAR
+
+    def _limit(self) -> float:
+        return self.stop_s if self.stage == STOP else self.back_off_s
 
     def command(self) -> Command:
         return {STOP: (0.0, 0.0, 0.0), BACK_OFF: (-self.back_off_speed_mps, 0.0, 0.0),

@@ -176,6 +176,11 @@ class TrackVerifier:
     def ready(self) -> bool:
         return self.ref_hash is not None
 
+    @property
+    def frames_since_reset(self) -> int:
+        """Checks since the last ``reset``: 0 right after a new lock."""
+        return self._frames
+
     def reset(self, frame: np.ndarray, box: Box) -> None:
         h = phash(frame, box)
         if h is None:

@@ -137,9 +137,6 @@ def test_property_monotone_and_never_ahead_of_its_times(start: float, steps: lis
         assert now - start >= earliest[stage], (now - start, stage)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: AvoidEscalation.step starts the next stage at the step's `now` (not at "
-                   "the boundary since + limit) and advances one stage per step, so on a clock that does not land on "
-                   "the boundaries the escalation outlasts stop_s + 2 * back_off_s (by a whole stage after a gap)")
 @example(start=0.0, steps=[0.75, 2.25])  # back_off from 0.75; at 3.0 (= TOTAL) it only reaches other_side
 @given(start=st.floats(min_value=-100.0, max_value=100.0, allow_nan=False), steps=gaps)
 def test_property_monotone_and_clear_once_its_total_time_has_passed(start: float, steps: list[float]) -> None:

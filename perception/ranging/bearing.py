@@ -10,7 +10,7 @@ import numpy as np
 
 from perception.frames import Box, CameraInfo, FrameBundle
 from perception.ranging.base import RangeMeasurement
-from perception.ranging.depth_image import _centre_ray
+from perception.ranging.depth_image import centre_ray
 
 
 class BearingOnly:
@@ -19,4 +19,4 @@ class BearingOnly:
 
     def measure(self, frame: FrameBundle, box: Box, camera: CameraInfo, robot_pose: np.ndarray,
                 robot_cov: np.ndarray | None, surface_offset_m: float) -> RangeMeasurement:
-        return RangeMeasurement(None, None, _centre_ray(box, camera, robot_pose))
+        return RangeMeasurement(None, None, centre_ray(box, camera, robot_pose))

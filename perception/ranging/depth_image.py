@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from perception.frames import Box, CameraInfo, FrameBundle
-from perception.projection import box_depth, project_box
+from perception.projection import box_centre, box_depth, project_box
 from perception.ranging.base import RangeMeasurement
 from perception.triangulation import pixel_ray
 
@@ -16,7 +16,7 @@ class DepthImageRanging:
 
     def measure(self, frame: FrameBundle, box: Box, camera: CameraInfo, robot_pose: np.ndarray,
                 robot_cov: np.ndarray | None, surface_offset_m: float) -> RangeMeasurement:
-        ray = _centre_ray(box, camera, robot_pose)
+        ray = centre_ray(box, camera, robot_pose)
         sample = box_depth(frame.depth, box) if frame.depth is not None else None
         if sample is None:
             return RangeMeasurement(None, None, ray)
@@ -25,10 +25,10 @@ class DepthImageRanging:
         return RangeMeasurement(world, sample, ray, sample.n_valid)
 
 
-def _centre_ray(box: Box, camera: CameraInfo, robot_pose: np.ndarray):
-    """The world ray through the box centre; None where the pixel does not lift (outside a mirror's image)."""
-    x, y, w, h = (float(v) for v in box)
+def centre_ray(box: Box, camera: CameraInfo, robot_pose: np.ndarray):
+    """The world ray through the box centre (pixel centres at integers, as ``project_box`` takes it, so the ray and
+    the world estimate share their line of sight); None where the pixel does not lift (outside a mirror's image)."""
     try:
-        return pixel_ray(x + w / 2.0, y + h / 2.0, camera, robot_pose)
+        return pixel_ray(*box_centre(box), camera, robot_pose)
     except ValueError:
         return None

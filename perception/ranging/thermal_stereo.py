@@ -14,11 +14,18 @@ import numpy as np
 from perception.frames import Box, CameraInfo, FrameBundle
 from perception.projection import DepthSample, project_box
 from perception.ranging.base import RangeMeasurement, RangingError
-from perception.ranging.depth_image import _centre_ray
+from perception.ranging.depth_image import centre_ray
 from perception.stereo_thermal import StereoConfig, locate_person
 
 DISPARITY_SIGMA_PX = 0.5  # matched-feature disparity noise, for the range's standard deviation
-LEGS_DISPARITY_SIGMA_PX = 0.25  # the legs' midpoint's (app.experiment_tmf.NoiseModel.legs_disparity_px, rounded)
+# The legs' midpoint's disparity noise, for the range's standard deviation: a product default, deliberately
+# conservative. It is 0.244 px rounded, what the TMF experiment's calibration (`target-tracker experiment tmf
+# --calibrate`, NoiseModel.legs_disparity_px in experiments/tmf/experiment.py) fitted when the simulator's thermal
+# cameras took one sample per pixel column (commit f750f2a), which puts every edge on a column boundary. With four
+# samples per column, as tmf_two_robots has now, the same calibration gives 0.0528 px; but the standard deviation
+# here has no term for the edges' own spread (the experiment's covariance adds it), and a real camera's edges are not
+# the simulator's. Below 3.6 m (f = 686 px, B = 0.2 m) the 5 mm floor in measure() would cover 0.0528 px anyway.
+LEGS_DISPARITY_SIGMA_PX = 0.25
 
 
 class ThermalStereoRanging:
@@ -38,7 +45,7 @@ class ThermalStereoRanging:
 
     def measure(self, frame: FrameBundle, box: Box, camera: CameraInfo, robot_pose: np.ndarray,
                 robot_cov: np.ndarray | None, surface_offset_m: float) -> RangeMeasurement:
-        ray = _centre_ray(box, camera, robot_pose)
+        ray = centre_ray(box, camera, robot_pose)
         left, right = frame.images.get(camera.name), frame.images.get(self.right_camera)
         if left is None or right is None:
             return RangeMeasurement(None, None, ray)
@@ -48,7 +55,7 @@ class ThermalStereoRanging:
             return RangeMeasurement(None, None, ray)
         z = float(res.depth_m)
         n = max(res.n_inliers, 1)
-        if res.centre_method == "legs":  # the legs' edges' disparity noise (calibrated in experiment tmf) alone
+        if res.centre_method == "legs":  # the legs' edges' disparity noise alone (LEGS_DISPARITY_SIGMA_PX)
             std = z * z / (camera.fx * b) * LEGS_DISPARITY_SIGMA_PX
         else:  # disparity noise through eq. 3 (sigma_z = z^2 sigma_d / (f B)) and the features' own spread
             std = math.hypot(z * z / (camera.fx * b) * DISPARITY_SIGMA_PX,

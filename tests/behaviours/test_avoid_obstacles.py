@@ -181,10 +181,6 @@ def test_a_wall_still_there_after_the_escalation_starts_it_again(make_ctx) -> No
     assert T0 + 3.0 <= node.escalation.since <= T0 + 3.125  # a fresh escalation, with its whole stop ahead
 
 
-@pytest.mark.xfail(strict=True, reason="bug: behaviours/act.py AvoidObstacles.update returns _escalate() as soon as "
-                   "the escalation is active; on the tick the escalation ends (step() -> None) the chosen command "
-                   "passes without being checked against the free space, so a forward command drives for one tick "
-                   "at a wall still within danger_m")
 def test_the_tick_the_escalation_ends_does_not_drive_at_a_wall_still_in_danger(make_ctx) -> None:
     ctx = make_ctx(AVOID)
     node = AvoidObstacles("AvoidObstacles", ctx)
@@ -193,6 +189,18 @@ def test_the_tick_the_escalation_ends_does_not_drive_at_a_wall_still_in_danger(m
         filtered(node, board, t=T0 + k * DT)
     status, (vx, _, _), mode, stage = filtered(node, board, t=T0 + 3.0)
     assert vx <= 0.0 and mode == "avoiding", (vx, mode, stage)
+
+
+def test_the_watchdog_stop_wins_over_a_running_escalation(make_ctx) -> None:
+    """Frames went stale mid-escalation: the view it backs off on is stale too, so the robot stands still."""
+    ctx = make_ctx(AVOID)
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, 0.5), t=T0)
+    assert filtered(node, board)[3] == STOP
+    assert filtered(node, board, t=T0 + 0.75)[3] == BACK_OFF
+    status, cmd, mode, stage = filtered(node, board, cmd=(0.0, 0.0, 0.0), mode="stopped", t=T0 + 1.0)
+    assert (status, cmd, mode, stage) == (Status.SUCCESS, (0.0, 0.0, 0.0), "stopped", CLEAR)
+    assert not node.escalation.active
 
 
 def test_the_escalation_survives_from_tick_to_tick_in_the_tree(make_ctx) -> None:

@@ -148,10 +148,6 @@ def test_a_measurement_the_filter_gates_out_is_no_last_known_position(make_ctx) 
     np.testing.assert_allclose(bb[TARGET_ESTIMATE][0], _truth(CENTRE_BOX, RANGE), atol=0.05)
 
 
-@pytest.mark.xfail(strict=True, reason="perception/ranging/depth_image.py _centre_ray puts the box centre at "
-                   "x + w/2, y + h/2 (box edges); pixel_ray and project_box (projection.box_centre) use pixel "
-                   "centres at integers, x + (w - 1)/2: the bearing ray is half a pixel right of and below the "
-                   "world estimate's line of sight")
 def test_the_bearing_ray_and_the_world_estimate_share_the_line_of_sight(make_ctx) -> None:
     ctx, node, bb = _estimate(make_ctx)
     box = (440.0, 180.0, 60.0, 120.0)

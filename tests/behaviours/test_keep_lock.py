@@ -307,11 +307,6 @@ def test_after_a_fresh_lock_one_odd_frame_is_forgiven(make_ctx) -> None:
     assert bb[TARGET_LOCKED] is True
 
 
-@pytest.mark.xfail(strict=True, reason="behaviours/perceive.py VerifyTrack.looks_wrong (line 165, counted at "
-                   "line 176) is never reset when the lock is dropped (TrackStep failure, or the track_wrong "
-                   "return at line 186) or re-made by Acquire, although the re-lock's box matched the learnt "
-                   "appearance: a wrong look before the loss and one odd frame after the re-lock count as "
-                   "fail_limit in a row and drop the fresh lock at once (the verifier's own count is reset)")
 def test_after_a_relock_one_odd_frame_is_forgiven_too(make_ctx) -> None:
     scene, ctx, bb, verify = _slide_off_lose_and_relock(make_ctx, slid_first=True)
     bb.write(**{FRAME: scene.frame(1, t=0.3, tick=4), TARGET_BOX: _background(scene.target)})
