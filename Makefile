@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 RUN_DIR ?= runs/square
 SCENARIO ?= square
 
-.PHONY: run test test-quick bench lint install install-test clean
+.PHONY: run test test-quick bench experiment-tmf experiment-tmf-checks experiment-tmf-trials lint install install-test clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -59,6 +59,22 @@ runs/datasets/rgb_test/data.yaml: | install
 	$(BIN)/target-tracker dataset --out runs/datasets/rgb_test --n 600 --seed 1001 --modality rgb --split 0,0,1
 runs/datasets/thermal_test/data.yaml: | install
 	$(BIN)/target-tracker dataset --out runs/datasets/thermal_test --n 600 --seed 1002 --modality thermal --split 0,0,1
+
+# The TMF experiment (experiments/tmf; README, "Multi-robot thermal fusion"): the whole runs whose figures the README
+# quotes, each printing them and checking the claims made about them (the tests check those claims on 1 s pauses and
+# two stances). On 2 cores the checks take about 15 min, the trials about 13 min per 24 stances.
+experiment-tmf: experiment-tmf-checks experiment-tmf-trials
+
+experiment-tmf-checks: install-test
+	$(BIN)/python -m experiments.tmf.checks scenario
+	$(BIN)/python -m experiments.tmf.checks od-right
+	$(BIN)/python -m experiments.tmf.checks stances
+	$(BIN)/python -m experiments.tmf.checks calibration
+
+experiment-tmf-trials: install-test
+	@mkdir -p runs/experiment_tmf
+	$(BIN)/python -m experiments.tmf.checks trials --n 24 --plot runs/experiment_tmf/trials.png
+	$(BIN)/python -m experiments.tmf.checks trials --n 24 --first 24
 
 lint: install-test
 	$(BIN)/ruff check .

@@ -3,9 +3,10 @@ ring camera's azimuth supersampling costs per frame, on the TMF scenario's ring 
 
     python -m bench.bench_ring_centre [--repeats 10] [--json FILE]
 
-1. Ring centre per frame (``app.experiment_tmf.person_centre``): ``legs_range`` (the baseline) against
-   ``cylinders`` (:func:`perception.omni_legs.fit_ring_legs` on top of it): median ms, the ratio, and each one's
-   bearing error against the simulator's truth, at the three static ranges as written and turned by 30 degrees.
+1. Ring centre per frame (``experiments.tmf.experiment.person_centre``): ``TmfSettings.ring_centre`` ``legs_range``
+   (the baseline) against ``cylinders`` (:func:`experiments.tmf.omni_legs.fit_ring_legs` on top of it): median ms,
+   the ratio, and each one's bearing error against the simulator's truth, at the three static ranges as written and
+   turned by 30 degrees.
 2. Rendering the ring camera (``Simulator.render_view`` of the O-D robot's frame) with 1 and 4 panorama samples per
    azimuth column: median ms and the ratio.
 """
@@ -13,6 +14,7 @@ ring camera's azimuth supersampling costs per frame, on the TMF scenario's ring 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from pathlib import Path
 
@@ -25,7 +27,7 @@ TURNS_DEG = (0.0, 30.0)
 
 
 def _simulator(supersample: int):
-    from app.experiment_tmf import SCENARIO
+    from experiments.tmf.experiment import SCENARIO
     from sim_fixtures.scenario import load_scenario, with_column_supersample
     from sim_fixtures.simulator import Simulator
 
@@ -41,7 +43,7 @@ def _bearing_error_deg(u: float, v: float, info, pose, x: float, y: float) -> fl
 
 
 def main(argv: list[str] | None = None) -> int:
-    from app import experiment_tmf as tmf
+    from experiments.tmf import experiment as tmf
 
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--repeats", type=int, default=10)
@@ -52,27 +54,24 @@ def main(argv: list[str] | None = None) -> int:
     info = sims[4].camera_infos()["omni_ir"]["omni"]
     print(f"ring centre benchmark: one 640x480 ring image per stance, median of {args.repeats} runs")
     rows: dict[str, dict] = {}
-    method = tmf.RING_CENTRE
-    try:
-        for name, (x, y) in PLACES.items():
-            for turn in TURNS_DEG:
-                state = {"target": (x, y, math.pi + math.radians(turn), False, 0.0)}
-                frame = sims[4].render_view(poses, state)["omni_ir"]
-                image, pose = frame.images["omni"], frame.truth.robot_pose
-                box = next(b for b in frame.truth.boxes["omni"] if b.actor == "target").box
-                row = {}
-                for m in ("legs_range", "cylinders"):
-                    tmf.RING_CENTRE = m
-                    u, v = tmf.person_centre(image, box, info)
-                    row[f"{m}_ms"] = median_ms(lambda im=image, b=box: tmf.person_centre(im, b, info), args.repeats)
-                    row[f"{m}_error_deg"] = _bearing_error_deg(u, v, info, pose, x, y)
-                row["ratio"] = row["cylinders_ms"] / row["legs_range_ms"]
-                rows[f"{name}_{turn:g}"] = row
-                print(f"  {name:6s} turned {turn:4.0f} deg: legs range {row['legs_range_ms']:5.2f} ms "
-                      f"({row['legs_range_error_deg']:+.3f} deg), cylinders {row['cylinders_ms']:5.2f} ms "
-                      f"({row['cylinders_error_deg']:+.3f} deg), {row['ratio']:.1f}x")
-    finally:
-        tmf.RING_CENTRE = method
+    for name, (x, y) in PLACES.items():
+        for turn in TURNS_DEG:
+            state = {"target": (x, y, math.pi + math.radians(turn), False, 0.0)}
+            frame = sims[4].render_view(poses, state)["omni_ir"]
+            image, pose = frame.images["omni"], frame.truth.robot_pose
+            box = next(b for b in frame.truth.boxes["omni"] if b.actor == "target").box
+            row = {}
+            for m in ("legs_range", "cylinders"):
+                st = dataclasses.replace(tmf.TmfSettings(), ring_centre=m)
+                u, v = tmf.person_centre(image, box, info, st)
+                row[f"{m}_ms"] = median_ms(lambda im=image, b=box, st=st: tmf.person_centre(im, b, info, st),
+                                           args.repeats)
+                row[f"{m}_error_deg"] = _bearing_error_deg(u, v, info, pose, x, y)
+            row["ratio"] = row["cylinders_ms"] / row["legs_range_ms"]
+            rows[f"{name}_{turn:g}"] = row
+            print(f"  {name:6s} turned {turn:4.0f} deg: legs range {row['legs_range_ms']:5.2f} ms "
+                  f"({row['legs_range_error_deg']:+.3f} deg), cylinders {row['cylinders_ms']:5.2f} ms "
+                  f"({row['cylinders_error_deg']:+.3f} deg), {row['ratio']:.1f}x")
     render = {}
     state = {"target": (*PLACES["medium"], math.pi, False, 0.0)}
     for k, sim in sims.items():

@@ -37,11 +37,14 @@ MAD_TO_SIGMA = 1.4826
 AREA_HALF_PX = 3  # an edge's area window: the crossing +-3 pixels (the blur of the edge must fit in it)
 AREA_LEVEL_PX = 3  # the cold level: the median of 3 pixels beyond the window
 # A leg's right-image width may differ from what its left-image width and range predict by this much (its edges'
-# noise is a few hundredths of a pixel); more, and an occluder's edge stands in for one of the leg's.
+# noise is a few hundredths of a pixel: 0.05 px, NoiseModel.legs_disparity_px and legs_column_px as the TMF
+# experiment calibrates them, experiments/tmf/experiment.py); more, and an occluder's edge stands in for one of the
+# leg's.
 WIDTH_TOLERANCE_PX = 1.0
 # Both legs have one radius: two ranged legs whose radii differ by more than this, as pixels of left-image width, have
 # one range wrong. A leg ranged by one right edge has no width check, and a pole cutting that edge moves it unseen (a
-# 1.7 px misfit, the leg 4 cm short, at 1.4 m); over 24 stances at the static ranges the misfit stays under 0.42 px.
+# 1.7 px misfit, the leg 4 cm short, at 1.4 m); over 24 stances at the static ranges the misfit stays under 0.42 px
+# (the TMF experiment's trials 0-23, `target-tracker experiment tmf --trials 24`).
 RADIUS_TOLERANCE_PX = 0.5
 
 

@@ -1,29 +1,32 @@
-"""TMF experiment (Tables IV, V, VII): the first 130 ticks of tmf_two_robots (long and medium range whole, the
-start of close range), and the full run (slow) for close range and the occlusion."""
+"""TMF experiment (experiments.tmf.experiment; Tables IV, V, VII): tmf_two_robots with the person pausing 1 s instead
+of 5 s (TmfSettings.pause_s: the same stances and walk), its first 90 ticks: the three static ranges whole and the
+start of the occlusion. The whole runs, whose figures the README quotes, are `make experiment-tmf`
+(experiments.tmf.checks), with the same claims (checks.scenario_claims, checks.od_right_claims)."""
 
 from __future__ import annotations
 
 import argparse
+import ast
+import dataclasses
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from app import experiment_tmf as tmf
+from experiments.tmf import checks, cli
+from experiments.tmf import experiment as tmf
 from perception.triangulation import pixel_ray
 
-N_TICKS = 130  # long range (1701 mm) on ticks 0-50, medium (1300 mm) ~60-110, close (762 mm) from ~119
+QUICK = dataclasses.replace(tmf.TmfSettings(), pause_s=1.0)
+# 1 s pauses: long range (1701 mm) on ticks 0-10, medium (1300 mm) 18-28, close (762 mm) 39-49, the occlusion from 64
+N_TICKS = 90
 
 
 @pytest.fixture(scope="module")
 def result() -> dict:
-    return tmf.run_experiment(max_ticks=N_TICKS, progress=False)
-
-
-@pytest.fixture(scope="module")
-def full() -> dict:
-    return tmf.run_experiment(progress=False)
+    return tmf.run_experiment(max_ticks=N_TICKS, progress=False, settings=QUICK)
 
 
 def _finite_or_none(v) -> bool:
@@ -48,7 +51,7 @@ def test_structure(result):
 @pytest.mark.parametrize("name", ["close", "medium", "long"])
 def test_range_errors(result, name):
     e = result["ranges"][name]
-    assert e["n"] >= 5
+    assert e["n"] >= 8
     for key in ("stereo_mm", "od_fusion_mm", "average_mm", "map_mm", "map_pos_mm"):
         assert math.isfinite(e[key]) and e[key] >= 0.0
     assert e["stereo_mm"] < 100.0  # paper: 75.89 to 84.19 mm
@@ -59,7 +62,8 @@ def test_range_errors(result, name):
 
 
 def test_long_and_medium_range_map(result):
-    """The first 130 ticks hold the whole long and medium static phases (the full run's figures there)."""
+    """With 1 s pauses the figures are within a few hundredths of a millimetre of the full run's (README: long 1.18 /
+    1.03 / 0.56 mm, here 1.21 / 1.04 / 0.56)."""
     long, medium = result["ranges"]["long"], result["ranges"]["medium"]
     assert result["goals"]["map_below_both_long"] and result["goals"]["map_below_both_medium"]
     assert long["map_mm"] < min(long["stereo_mm"], long["od_fusion_mm"])  # 0.56 against 1.18 and 1.03 mm
@@ -88,13 +92,13 @@ def test_claimed_covariances_are_honest(result):
         assert e["map_nees"] < 2.0
 
 
-@pytest.mark.slow
-def test_full_run_close_range_and_occlusion(full):
-    """Close range: stereo (the legs' midpoint, 0.07 mm; the paper's features 4.9 mm) and the O-D fusion (0.18 mm)
+def test_close_range_and_occlusion(result):
+    """Close range: stereo (the legs' midpoint, 0.06 mm; the paper's features 4.9 mm) and the O-D fusion (0.17 mm)
     err on the same side in depth in this stance, so no convex blend of the two beats stereo on the distance error;
-    MAP (0.09 mm) stays between them, nearer stereo."""
+    MAP (0.09 mm) stays between them, nearer stereo. The occlusion's first 26 ticks (the full run: 140)."""
+    full = result
     close = full["ranges"]["close"]
-    assert close["n"] >= 40
+    assert close["n"] >= 8
     assert close["od_fusion_mm"] < 1.0  # 8.4 mm through the legs' azimuth middle, 19.7 with the silhouette's median
     assert close["map_mm"] < close["od_fusion_mm"] and close["map_mm"] < close["average_mm"]
     assert close["stereo_legs_fraction"] == 1.0 and close["stereo_mm"] < 0.5 < close["stereo_features_mm"]
@@ -107,8 +111,9 @@ def test_full_run_close_range_and_occlusion(full):
     }
     # Table V: the pole hides half of the person from ir_right; stereo features drop, the O-D weight rises
     occ = full["occlusion"]
-    assert occ["n"] >= 100 and occ["both"]["n"] >= 100
-    # the O-D fusion (1.46 mm: the ir_left ray through the legs' midpoint from the left image alone; 3.7 mm through
+    assert occ["n"] >= 20 and occ["both"]["n"] >= 20
+    # the full run's figures (here, over the first 26 occlusion ticks: 0.53, 8.6, 2.3 and 0.47 mm): the O-D fusion
+    # (1.46 mm: the ir_left ray through the legs' midpoint from the left image alone; 3.7 mm through
     # the warm pixels' centre, 19.9 mm with the ring silhouette's median azimuth) is far below stereo (8.2 mm: the
     # legs' midpoint on 63 % of the ticks, 59 % with one leg hidden from ir_right and placed by the widths' ratio,
     # the features' median on the rest), and the eq. 6 blend of the counts alone (1.9 mm) sits between them.
@@ -123,10 +128,52 @@ def test_full_run_close_range_and_occlusion(full):
     assert occ["mean_w_od_map"] > occ["mean_w_od"]
 
 
+# The short run's figures (mm), measured when the README's were. The run is deterministic, so a change of more than
+# 5 % (or 0.005 mm) is a change of the estimators, the fusion or the scenario; e.g. the scalar MAP shares
+# (TmfSettings.weighted_gains=False) give 0.515 mm weighted, the legs' azimuth middle in the ring image
+# (ring_centre="legs_range") 6.2 mm O-D fusion at long range.
+SHORT_RUN_MM = {
+    "close": {"stereo_features": 4.916, "stereo": 0.0598, "od_fusion": 0.1741, "average": 0.1169, "map": 0.0854},
+    "medium": {"stereo_features": 5.462, "stereo": 0.3734, "od_fusion": 5.304, "average": 2.466, "map": 0.2138},
+    "long": {"stereo_features": 2.945, "stereo": 1.205, "od_fusion": 1.042, "average": 0.0843, "map": 0.5623},
+    "occlusion": {"stereo_features": 52.33, "stereo": 8.590, "od_fusion": 0.5320, "weighted": 0.4730,
+                  "weighted_eq6": 2.261},
+}
+
+
+def test_short_run_figures(result):
+    for name, want in SHORT_RUN_MM.items():
+        got = result["occlusion"] if name == "occlusion" else result["ranges"][name]
+        for method, mm in want.items():
+            assert got[f"{method}_mm"] == pytest.approx(mm, rel=0.05, abs=0.005), (name, method, got[f"{method}_mm"])
+
+
+def test_the_long_checks_claims_hold_on_the_short_run(result):
+    """`make experiment-tmf` makes these claims on the whole run (experiments.tmf.checks)."""
+    claim = checks.Claims()
+    checks.scenario_claims(claim, result, min_ticks=8, min_occlusion=20)
+    assert not claim.failed, claim.failed
+
+
+def test_od_right_merged_by_covariance_intersection():
+    """With the O-D x ir_right triangulation as a third source (correlated with the O-D fusion through the shared
+    O-D ray, so the two are merged by covariance intersection before MAP), MAP uses it on every long-range tick. Its
+    ir_right ray goes through the warm pixels' centre (only ir_left's goes through the legs' midpoint), so over the
+    whole run (`make experiment-tmf`: experiments.tmf.checks od-right) it helps at long range only (0.98 mm against
+    1.18 / 1.03) and hurts at close and medium range (4.5 and 3.2 mm): it stays off by default."""
+    out = tmf.run_experiment(progress=False, settings=dataclasses.replace(QUICK, use_od_right=True), max_ticks=11)
+    long = out["ranges"]["long"]
+    assert long["n"] == 11 and long["map_uses_od_right"] == long["n"]
+    assert "third source O-D ray x ir_right ray" in " ".join(out["notes"])
+    claim = checks.Claims()
+    checks.od_right_claims(claim, out, ("long",))
+    assert not claim.failed, claim.failed
+
+
 def test_cli_json(capsys):
     p = argparse.ArgumentParser()
-    tmf.add_arguments(p)
-    assert tmf.run(p.parse_args(["--json", "--max-ticks", "3", "--quiet"])) == 0
+    cli.add_arguments(p)
+    assert cli.run(p.parse_args(["--json", "--max-ticks", "3", "--quiet"])) == 0
     out = capsys.readouterr().out.strip()
     obj = json.loads(out)  # exactly one JSON object
     assert isinstance(obj, dict) and {"ranges", "occlusion", "paper"} <= set(obj)
@@ -136,8 +183,8 @@ def test_cli_json(capsys):
 
 def test_cli_rejects_bad_ticks(capsys):
     p = argparse.ArgumentParser()
-    tmf.add_arguments(p)
-    assert tmf.run(p.parse_args(["--max-ticks", "0"])) == 2
+    cli.add_arguments(p)
+    assert cli.run(p.parse_args(["--max-ticks", "0"])) == 2
 
 
 def test_tables_text(result):
@@ -155,7 +202,7 @@ def _median_azimuth_centre(image, box, info) -> tuple[float, float]:
     return info.cx + r * math.cos(a), info.cy + r * math.sin(a)
 
 
-def test_ring_centre_bearing_on_rendered_person(monkeypatch):
+def test_ring_centre_bearing_on_rendered_person():
     """Truth for scoring only. The person's silhouette in the ring image is not centred on the person's bearing: the
     near end of a body deep along the line of sight subtends more angle (0.6 degrees at long and close range here,
     the cause of the O-D fusion's ~16-20 mm errors). The legs' azimuth middle is off by less (0.2-0.3 degrees: the
@@ -175,9 +222,7 @@ def test_ring_centre_bearing_on_rendered_person(monkeypatch):
     places += [(x, y, h, bool(m)) for x, y, h, m in zip(*draws, strict=True)]
 
     def legs_range(image, box, info_):
-        with monkeypatch.context() as m:
-            m.setattr(tmf, "RING_CENTRE", "legs_range")
-            return tmf.person_centre(image, box, info_)
+        return tmf.person_centre(image, box, info_, dataclasses.replace(tmf.TmfSettings(), ring_centre="legs_range"))
 
     errs: dict[str, list[float]] = {"cylinders": [], "legs": [], "median": []}
     for x, y, heading, moving in places:
@@ -196,22 +241,6 @@ def test_ring_centre_bearing_on_rendered_person(monkeypatch):
     assert legs.max() < 1.0  # mid-stride the legs are 0.3 m apart along the walk: up to ~0.7 degrees
     assert np.sqrt(np.mean(legs**2)) < 0.7 * np.sqrt(np.mean(median**2))  # 0.29 against 0.56 degrees here
     assert np.sqrt(np.mean(cyl**2)) < 0.6 * np.sqrt(np.mean(legs**2)), (errs["cylinders"], errs["legs"])
-
-
-@pytest.mark.slow
-def test_od_right_merged_by_covariance_intersection():
-    """With the O-D x ir_right triangulation as a third source (correlated with the O-D fusion through the shared
-    O-D ray, so the two are merged by covariance intersection before MAP), MAP uses it at every range. Its ir_right
-    ray goes through the warm pixels' centre (only ir_left's goes through the legs' midpoint), so it helps at long
-    range only (measured: 0.98 mm against 1.18 / 1.03) and hurts at close and medium range (4.5 and 3.2 mm): it
-    stays off by default."""
-    from app.experiment_tmf import run_experiment
-
-    out = run_experiment(progress=False, od_right=True)
-    assert out["goals"]["map_below_both_long"]
-    assert all(e["map_uses_od_right"] > 0 for e in out["ranges"].values())
-    assert out["ranges"]["long"]["map_mm"] < min(out["ranges"]["long"]["stereo_mm"],
-                                                 out["ranges"]["long"]["od_fusion_mm"])
 
 
 def test_stereo_covariance_lies_along_the_line_of_sight():
@@ -247,3 +276,58 @@ def test_one_range_depth_noise():
     assert 1e-3 < sd < 1e-2  # millimetres at 2.4 m: the widths are ~38 px, each known to a tenth of a pixel
     with pytest.raises(ValueError, match="legs_width_px"):
         tmf.NoiseModel(legs_width_px=-0.01)
+
+
+def test_settings_refuse_bad_values():
+    for kw in ({"centre_method": "median"}, {"ring_centre": "box"}, {"left_centre": "legs_range"},
+               {"stereo_centre": "hips"}, {"use_od_right": 1}, {"weighted_gains": "yes"}, {"map_blend": 1.5},
+               {"map_blend": True}, {"noise": {"ray_sigma_px": 0.1}}, {"pause_s": 0.0}, {"pause_s": math.inf},
+               {"scenario": ""}):
+        with pytest.raises(ValueError, match="TmfSettings"):
+            dataclasses.replace(tmf.TmfSettings(), **kw)
+    with pytest.raises(TypeError, match="TmfSettings"):
+        tmf.run_experiment(max_ticks=1, settings={"use_od_right": True})
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        tmf.TmfSettings().use_od_right = True  # type: ignore[misc]
+
+
+def test_shorter_pauses_keep_the_walk_and_end_as_long_after_it():
+    from sim_fixtures.scenario import load_scenario
+
+    base = load_scenario(tmf.SCENARIO)
+    quick = tmf.with_pauses(base, 1.0)
+    assert tmf.with_pauses(base, None) is base
+    assert quick.target.pause_s == 1.0 and quick.target.start_delay_s == 1.0
+    assert quick.target.waypoints_m == base.target.waypoints_m and quick.seed == base.seed
+    assert quick.duration_s == pytest.approx(base.duration_s - 4.0 - 4.0 * (len(base.target.waypoints_m) - 1))
+    with pytest.raises(ValueError, match="longer than the scenario's own"):
+        tmf.with_pauses(base, 6.0)
+
+
+PRODUCT = ("app", "behaviours", "perception")
+
+
+def _experiment_imports(tree: ast.AST, in_function: bool = False):
+    """(line, module, whether inside a function) of every import of the experiments package."""
+    for node in ast.iter_child_nodes(tree):
+        inner = in_function or isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda))
+        names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                 else [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else [])
+        for name in names:
+            if name == "experiments" or name.startswith("experiments."):
+                yield node.lineno, name, in_function
+        yield from _experiment_imports(node, inner)
+
+
+def test_the_product_does_not_import_the_experiments():
+    """Nothing under app/, behaviours/ or perception/ imports experiments at module level; app/cli.py imports the
+    experiment's command line inside functions only (building its parser, running the `experiment` command)."""
+    root = Path(__file__).resolve().parents[1]
+    found = []
+    for path in sorted(p for d in PRODUCT for p in (root / d).rglob("*.py")):
+        rel = path.relative_to(root).as_posix()
+        for line, name, in_function in _experiment_imports(ast.parse(path.read_text(), rel)):
+            assert in_function, f"{rel}:{line} imports {name} at module level"
+            found.append((rel, name))
+    assert found and {rel for rel, _ in found} == {"app/cli.py"}, found
+    assert {name for _, name in found} == {"experiments.tmf.cli"}, found

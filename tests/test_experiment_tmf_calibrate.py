@@ -1,9 +1,11 @@
-"""Calibration of the TMF noise models (app.experiment_tmf_calibrate): the fits recover known noise, refuse bad
-input, and (slow) the committed NoiseModel defaults are what the calibration gives."""
+"""Calibration of the TMF noise models (experiments.tmf.calibrate): the fits recover known noise, refuse bad
+input, and a short calibration (two stances, 1 s pauses) is near the committed NoiseModel. That the committed model
+is what the whole calibration (16 stances) fits is `make experiment-tmf` (experiments.tmf.checks calibration)."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 
 import numpy as np
@@ -11,8 +13,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app import experiment_tmf as tmf
-from app.experiment_tmf_calibrate import calibrate, fit_body_offset, fit_pixel_sigma, format_calibration, ray_nees
+from experiments.tmf import cli
+from experiments.tmf import experiment as tmf
+from experiments.tmf.calibrate import calibrate, fit_body_offset, fit_pixel_sigma, format_calibration, ray_nees
 
 
 def test_body_offset_recovers_a_known_offset():
@@ -104,7 +107,7 @@ def test_noise_model_refuses_bad_values():
 
 def test_width_noise_recovers_known_pixel_noise():
     """Widths drawn with 0.12 px of noise at 30-120 px: the radii's log ratio gives the noise back."""
-    from app.experiment_tmf_calibrate import fit_width_px
+    from experiments.tmf.calibrate import fit_width_px
 
     rng = np.random.default_rng(3)
     w = rng.uniform(30.0, 120.0, (4000, 2))
@@ -119,30 +122,36 @@ def test_width_noise_recovers_known_pixel_noise():
 
 def test_cli_refuses_calibrate_with_trials(capsys):
     p = argparse.ArgumentParser()
-    tmf.add_arguments(p)
-    assert tmf.run(p.parse_args(["--calibrate", "--trials", "2"])) == 2
-    assert tmf.run(p.parse_args(["--calibrate", "--jobs", "0"])) == 2
+    cli.add_arguments(p)
+    assert cli.run(p.parse_args(["--calibrate", "--trials", "2"])) == 2
+    assert cli.run(p.parse_args(["--calibrate", "--jobs", "0"])) == 2
     err = capsys.readouterr().err
     assert "leave out --trials" in err and "--jobs" in err
 
 
-@pytest.mark.slow
-def test_committed_noise_model_is_the_calibration():
-    """The defaults in app/experiment_tmf.py are what `experiment tmf --calibrate` fits (deterministic), and the
-    fitted covariances are honest on the calibration stances: mean NEES 2 for both estimators."""
-    out = calibrate(progress=False)
+# The short calibration: trials 1000 and 1001 (the first two of the sixteen), the person pausing 1 s instead of 5 s,
+# their static ranges (ticks 0-49): 62 ticks. Its fit, measured when the committed model was fitted; deterministic,
+# so any change of more than 5 % is a change of the estimators, the calibration or the scenario.
+SHORT_FIT = {"ray_sigma_px": 0.07205, "ring_sigma_px": 0.08906, "stereo_body_depth_m": 0.009765,
+             "stereo_body_lateral_m": 0.01411, "legs_disparity_px": 0.03588, "legs_column_px": 0.05338,
+             "legs_width_px": 0.1006}
+# Two stances are two samples of each body offset and edge bias: their fit is within a factor of 2 of the sixteen
+# stances' (the committed model; the largest ratio here is stereo_body_lateral_m's, 0.0240 against 0.0141: 1.70)
+SHORT_FACTOR = 2.0
+
+
+def test_short_calibration_is_near_the_committed_noise_model():
+    out = calibrate(trials=(1000, 1001), max_ticks=50, progress=False, jobs=2,
+                    settings=dataclasses.replace(tmf.TmfSettings(), pause_s=1.0))
     fit, committed = out["fit"], tmf.NoiseModel()
-    assert fit["ray_sigma_px"] == pytest.approx(committed.ray_sigma_px, abs=0.005)
-    assert fit["ring_sigma_px"] == pytest.approx(committed.ring_sigma_px, abs=0.005)
-    assert fit["stereo_body_depth_m"] == pytest.approx(committed.stereo_body_depth_m, abs=5e-5)
-    assert fit["stereo_body_lateral_m"] == pytest.approx(committed.stereo_body_lateral_m, abs=5e-5)
-    assert fit["legs_disparity_px"] == pytest.approx(committed.legs_disparity_px, abs=5e-4)
-    assert fit["legs_column_px"] == pytest.approx(committed.legs_column_px, abs=5e-4)
-    assert fit["legs_width_px"] == pytest.approx(committed.legs_width_px, abs=5e-4)
+    assert out["n_ticks"] == 62 and out["n_legs_ticks"] == 62  # the person stands: the stereo pair sees both legs
+    assert all(r["n"] >= 20 for r in out["ranges"].values())
+    for name, short in SHORT_FIT.items():
+        assert fit[name] == pytest.approx(short, rel=0.05), name
+        assert 1 / SHORT_FACTOR < fit[name] / getattr(committed, name) < SHORT_FACTOR, name
     for name in ("stereo_features", "stereo_legs"):
         assert out["mean_nees_fit"][name] == pytest.approx(2.0, abs=1e-3)
-        assert out["mean_nees_current"][name] == pytest.approx(2.0, rel=0.02)
-    assert 1.0 < out["mean_nees_fit"]["od_fusion"] < 3.0  # reported, not fitted: both rays' noises propagated
-    assert out["n_ticks"] > 800 and all(r["n"] > 100 for r in out["ranges"].values())
-    assert out["n_legs_ticks"] > 0.9 * out["n_ticks"]  # the person stands: the stereo pair sees both legs
-    assert "ray_sigma_px" in format_calibration(out)
+        assert 1.5 < out["mean_nees_current"][name] < 2.5  # the committed model on these two: 1.76 and 1.84
+    assert 1.0 < out["mean_nees_fit"]["od_fusion"] < 3.0 and out["mean_nees_current"]["od_fusion"] < 4.0  # 3.1
+    text = format_calibration(out)
+    assert "ray_sigma_px" in text and "trials 1000-1001" in text

@@ -1,5 +1,5 @@
-"""The legs' midpoint in a ring image (perception.omni_legs): the cylinder model against brute-force ray marching,
-and the fit against people rendered by the simulator (truth for scoring only)."""
+"""The legs' midpoint in a ring image (experiments.tmf.omni_legs): the cylinder model against brute-force ray
+marching, and the fit against people rendered by the simulator (truth for scoring only)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from experiments.tmf.omni_legs import _union_coverage, cylinder_half_widths, fit_ring_legs
 from perception.cameras import project_world
-from perception.omni_legs import _union_coverage, cylinder_half_widths, fit_ring_legs
 
 
 def _marched_half_width(d: float, r: float, s: float) -> float:
@@ -54,7 +54,7 @@ def test_union_coverage_is_the_union_length(a0, w0, a1, w1):
 
 def _simulator(supersample: int | None = None):
     """The TMF scenario's simulator; ``supersample``: the cameras' column supersampling instead of their own (4)."""
-    from app.experiment_tmf import SCENARIO
+    from experiments.tmf.experiment import SCENARIO
     from sim_fixtures.scenario import load_scenario, with_column_supersample
     from sim_fixtures.simulator import Simulator
 
@@ -81,13 +81,11 @@ def _view(sim, x, y, heading, moving=False, travelled=0.4):
     return bundle.images["omni"], info, azimuth(x, y), float(np.hypot(x - cam[0], y - cam[1])), truth.box
 
 
-def _legs_range_middle_error(image, info, true_az, box, monkeypatch) -> float:
+def _legs_range_middle_error(image, info, true_az, box) -> float:
     """The ring centre the experiment used before: the middle of the legs' joint azimuth range."""
-    from app import experiment_tmf as tmf
+    from experiments.tmf import experiment as tmf
 
-    with monkeypatch.context() as m:
-        m.setattr(tmf, "RING_CENTRE", "legs_range")
-        u, v = tmf.person_centre(image, box, info)
+    u, v = tmf.person_centre(image, box, info, dataclasses.replace(tmf.TmfSettings(), ring_centre="legs_range"))
     return math.degrees(math.remainder(math.atan2(v - info.cy, u - info.cx) - true_az, 2 * math.pi))
 
 
@@ -107,7 +105,7 @@ def _fit(sim, x, y, heading, moving=False):
     return fit, err, (image, info, true_az, rng_m, box)
 
 
-def test_fit_finds_the_legs_midpoint(sim, monkeypatch):
+def test_fit_finds_the_legs_midpoint(sim):
     errs, old_errs, sds = [], [], []
     for x, y, heading, moving in STANCES:
         fit, err, (image, info, true_az, rng_m, box) = _fit(sim, x, y, heading, moving)
@@ -117,7 +115,7 @@ def test_fit_finds_the_legs_midpoint(sim, monkeypatch):
         assert rng_m - 0.12 < float(fit.ranges_m.min()) < rng_m + 0.02
         assert 0.05 < fit.radius_m < 0.08  # the simulator's legs: 65 mm
         assert fit.rms < 0.15 * fit.contrast
-        old_errs.append(_legs_range_middle_error(image, info, true_az, box, monkeypatch))
+        old_errs.append(_legs_range_middle_error(image, info, true_az, box))
     errs_a, old_a, sds_a = np.abs(errs), np.abs(old_errs), np.array(sds)
     visible = sds_a == 0
     # where both legs show, the midpoint is within a few hundredths of a degree (4 samples per azimuth column);

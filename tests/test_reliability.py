@@ -1,4 +1,4 @@
-"""Reliability weights under occlusion (perception.reliability; TMF eq. 6, Fig. 7)."""
+"""Reliability weights under occlusion (experiments.tmf.reliability; TMF eq. 6, Fig. 7)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from perception.reliability import ReliabilityWeights
+from experiments.tmf.reliability import ReliabilityWeights
 
 
 def test_equal_counts_give_equal_weights():

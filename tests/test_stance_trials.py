@@ -1,4 +1,6 @@
-"""Stance trials of the TMF experiment: the simulator's turn at a pause, the trial draw, the summary over trials."""
+"""Stance trials of the TMF experiment (experiments.tmf.trials): the simulator's turn at a pause, the trial draw, the
+summary over trials, and two short stances (1 s pauses) with the claims that `make experiment-tmf` makes over eight
+(experiments.tmf.checks stances)."""
 
 from __future__ import annotations
 
@@ -7,7 +9,8 @@ import math
 
 import pytest
 
-from app import experiment_tmf_trials as trials
+from experiments.tmf import checks, trials
+from experiments.tmf.experiment import TmfSettings
 from sim_fixtures.scenario import load_scenario
 from sim_fixtures.world import ScriptedPath
 
@@ -88,11 +91,20 @@ def test_summary_means_intervals_wins_and_goals():
     assert worse["goals"]["weighted_at_or_below_better_single"] is False
 
 
+QUICK = dataclasses.replace(TmfSettings(), pause_s=1.0)  # 1 s pauses: the static ranges end at tick 50
+QUICK_TICKS = 50
+
+
+@pytest.fixture(scope="module")
+def two_stances() -> dict:
+    return trials.run_trials(2, max_ticks=QUICK_TICKS, jobs=2, settings=QUICK, progress=False)
+
+
 def test_trials_do_not_depend_on_the_number_of_jobs():
-    one = trials.run_trials(2, max_ticks=12, jobs=1, progress=False)
-    two = trials.run_trials(2, max_ticks=12, jobs=2, progress=False)
+    one = trials.run_trials(2, max_ticks=6, jobs=1, settings=QUICK, progress=False)
+    two = trials.run_trials(2, max_ticks=6, jobs=2, settings=QUICK, progress=False)
     assert one["trials"]["per_trial"] == two["trials"]["per_trial"]
-    assert one["ranges"]["long"]["n_trials"] == 2 and one["ranges"]["long"]["n"] >= 20
+    assert one["ranges"]["long"]["n_trials"] == 2 and one["ranges"]["long"]["n"] == 12
     assert [t["seed"] for t in one["trials"]["per_trial"]] == [32, 33]
 
 
@@ -114,27 +126,57 @@ def test_first_trial_draws_fresh_stances():
     assert "trials 5-5" in trials.format_trials(out)
 
 
-@pytest.mark.slow
-def test_legs_stereo_and_map_over_stances():
-    """Over eight drawn stances (the static ranges only). Stereo from the legs' midpoint is over a hundred times
-    better than the paper's median of the features at close range and 25-30 times at medium and long range
-    (measured: 0.12 / 0.42 / 0.79 mm against 25.7 / 13.0 / 19.6), the O-D fusion 0.51 / 1.58 / 0.56 mm. MAP beats
-    both at medium and long range (0.37 and 0.47 mm); at close range stereo is four times better than the O-D
-    fusion, and MAP (0.13 mm) stays near it without beating it."""
-    out = trials.run_trials(8, max_ticks=170, progress=False)
-    assert out["goals"]["map_below_both_long"] and out["goals"]["map_below_both_medium"]
-    for name in ("close", "medium", "long"):
-        e = out["ranges"][name]
-        assert e["n_trials"] >= 7
+# Trials 0 and 1 with 1 s pauses, the static ranges: the means over the two (mm), measured. The runs are
+# deterministic, so a change of more than 5 % (or 0.005 mm) is a change of the estimators, the fusion or the scenario.
+TWO_STANCES_MM = {
+    "close": {"stereo_features": 7.403, "stereo": 0.1397, "od_fusion": 0.7292, "average": 0.3963, "map": 0.1958},
+    "medium": {"stereo_features": 9.224, "stereo": 0.6773, "od_fusion": 2.113, "average": 1.395, "map": 0.7521},
+    "long": {"stereo_features": 12.26, "stereo": 0.1270, "od_fusion": 0.6013, "average": 0.3497, "map": 0.4993},
+}
+
+
+def test_legs_stereo_and_map_over_stances(two_stances):
+    """Trials 0 and 1, the static ranges with 1 s pauses. Over eight stances with the scenario's 5 s pauses (`make
+    experiment-tmf`: experiments.tmf.checks stances) stereo from the legs' midpoint is over a hundred times better
+    than the paper's median of the features at close range and 25-30 times at medium and long range (measured: 0.12
+    / 0.42 / 0.79 mm against 25.7 / 13.0 / 19.6), the O-D fusion 0.51 / 1.58 / 0.56 mm. MAP beats both at medium and
+    long range (0.37 and 0.47 mm); at close range stereo is four times better than the O-D fusion, and MAP (0.13 mm)
+    stays near it without beating it. Two stances are two samples of that: here the legs' stereo is over ten times
+    better than the features and MAP better than the O-D fusion at every range, and at close range MAP stays within
+    a tenth of the O-D fusion's error of stereo; but in these two MAP is not below stereo at medium and long range
+    (their stereo errors, 0.68 and 0.13 mm, are small draws), which only the means over more stances show."""
+    for name, want in TWO_STANCES_MM.items():
+        e = two_stances["ranges"][name]
+        assert e["n_trials"] == 2 and e["n"] >= 20  # 10 static ticks per stance and range
+        for method, mm in want.items():
+            assert e[f"{method}_mm"] == pytest.approx(mm, rel=0.05, abs=0.005), (name, method, e[f"{method}_mm"])
         assert e["stereo_mm"] < 0.1 * e["stereo_features_mm"]
-        assert e["map_mm"] < e["od_fusion_mm"] and e["map_mm"] < e["average_mm"]
-    close = out["ranges"]["close"]
+        assert e["map_mm"] < e["od_fusion_mm"]
+    close = two_stances["ranges"]["close"]
     assert close["stereo_mm"] < close["od_fusion_mm"]
     assert close["map_mm"] - close["stereo_mm"] < 0.1 * close["od_fusion_mm"]
+    assert [t["seed"] for t in two_stances["trials"]["per_trial"]] == [32, 33]
+
+
+def test_stance_claims_of_the_long_check():
+    """`make experiment-tmf` judges eight stances by checks.stance_claims: a summary that meets the claims passes, one
+    where MAP loses to the O-D fusion fails on that claim and on the goals."""
+
+    def summary(map_mm: float) -> dict:
+        e = {"n_trials": 8, "stereo_features_mm": 20.0, "stereo_mm": 0.5, "od_fusion_mm": 1.5, "average_mm": 0.9,
+             "map_mm": map_mm}
+        return {"ranges": {n: dict(e) for n in ("close", "medium", "long")},
+                "goals": {f"map_below_both_{n}": map_mm < 0.5 for n in ("medium", "long")}}
+
+    claim = checks.Claims()
+    checks.stance_claims(claim, summary(0.4), min_trials=7)
+    assert not claim.failed, claim.failed
+    checks.stance_claims(claim, summary(1.6), min_trials=7)
+    assert any("below the O-D fusion" in f for f in claim.failed) and any("MAP below both" in f for f in claim.failed)
 
 
 def test_plot_shows_every_panel(tmp_path):
-    from app.viz.plot_trials import draw_trials, write_trials_plot
+    from experiments.tmf.plot_trials import draw_trials, write_trials_plot
 
     out = trials.summarise_trials([_fake(0, 4.0, 2.0, 3.0, 1.0), _fake(1, 20.0, 6.0, 4.0, 3.0)], 15.0)
     img = draw_trials(out)
@@ -149,13 +191,13 @@ def test_plot_shows_every_panel(tmp_path):
 def test_cli_refuses_bad_trial_options(capsys):
     import argparse
 
-    from app import experiment_tmf as tmf
+    from experiments.tmf import cli
 
     p = argparse.ArgumentParser()
-    tmf.add_arguments(p)
-    assert tmf.run(p.parse_args(["--trials", "0"])) == 2
-    assert tmf.run(p.parse_args(["--trials", "2", "--plot", "out.txt"])) == 2
-    assert tmf.run(p.parse_args(["--plot", "out.png"])) == 2
+    cli.add_arguments(p)
+    assert cli.run(p.parse_args(["--trials", "0"])) == 2
+    assert cli.run(p.parse_args(["--trials", "2", "--plot", "out.txt"])) == 2
+    assert cli.run(p.parse_args(["--plot", "out.png"])) == 2
     err = capsys.readouterr().err
     assert "--trials" in err and "expected a .png" in err and "--plot needs --trials" in err
 

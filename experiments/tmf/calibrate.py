@@ -2,22 +2,22 @@
 
 The covariances that MAP fuses are models: disparity and pixel noise propagated to the ground plane, plus, for
 stereo, the offset between the body part its features sit on and the body's centre. Their free parameters
-(:class:`app.experiment_tmf.NoiseModel`) are fitted here once against the simulator's truth so that each
+(:class:`experiments.tmf.experiment.NoiseModel`) are fitted here once against the simulator's truth so that each
 estimator's claimed covariance is honest (mean NEES at its dimension) over drawn stances, as a lab would fit them
-with motion capture. The calibration stances are trials 1000-1015 of :mod:`app.experiment_tmf_trials`, which the
+with motion capture. The calibration stances are trials 1000-1015 of :mod:`experiments.tmf.trials`, which the
 evaluation (trials 0 to N-1) never uses, and only the static ranges (the person standing at 762, 1300 and
 1701 mm). The fusion itself never sees the truth.
 
 * ``ray_sigma_px`` / ``ring_sigma_px``: each ray centre's pixel noise, from its errors against the truth (the
   ``ir_left`` pixel's column, the ring pixel's along the circle), the ``sigma`` with ``mean(e^2 / (spread^2 +
   sigma^2)) = 1``, where the spread is the ring centre's own where the farther leg hides
-  (:mod:`perception.omni_legs`), 0 elsewhere. The O-D fusion's covariance propagates both to the ground plane; its
+  (:mod:`experiments.tmf.omni_legs`), 0 elsewhere. The O-D fusion's covariance propagates both to the ground plane; its
   NEES is reported, not fitted.
 * ``stereo_body_depth_m`` / ``stereo_body_lateral_m`` (the features' median) and ``legs_disparity_px`` /
   ``legs_column_px`` (the legs' midpoint): per axis of the left camera (along and across the line of sight), the
   ``b`` with ``mean(e^2 / (v + (b g)^2)) = 1``, where ``e`` is that stereo point's error on the axis, ``v`` its own
-  variance (:func:`app.experiment_tmf._stereo_parts`) and ``g`` the metres per unit of ``b``
-  (:func:`app.experiment_tmf._stereo_model_scale`: 1 for the body offset, ``z^2 / (f B)`` and ``z / f`` for the
+  variance (:func:`experiments.tmf.experiment._stereo_parts`) and ``g`` the metres per unit of ``b``
+  (:func:`experiments.tmf.experiment._stereo_model_scale`: 1 for the body offset, ``z^2 / (f B)`` and ``z / f`` for the
   legs' pixels); 0 when the own variance is honest already. Every stereo tick gives a features row; the ticks where
   the legs were found give a legs row too.
 * ``legs_width_px``: where stereo ranged both legs, each leg's radius is its range times the sine of its
@@ -69,8 +69,8 @@ def fit_body_offset(errors, own_variances, scale=None) -> float:
 
 def ray_nees(rows, ring_sigma_px: float, ray_sigma_px: float) -> np.ndarray:
     """Per row ``[e (2), ring pixel's covariance at 1 px (4), the other pixel's (4), ring spread (4)]`` of the O-D
-    fusion, its NEES for those pixel noises (:func:`app.experiment_tmf._ray_cov_of`)."""
-    from app.experiment_tmf import _ray_cov_of
+    fusion, its NEES for those pixel noises (:func:`experiments.tmf.experiment._ray_cov_of`)."""
+    from experiments.tmf.experiment import _ray_cov_of
 
     r = np.asarray(rows, float).reshape(-1, 14)
     out = []
@@ -101,28 +101,33 @@ def fit_pixel_sigma(errors_px, spread_px=None) -> float:
     return max(fit_body_offset(e, s2 + 1e-12), 1e-3)
 
 
-def _calibration_trial(k: int, stance_sd_deg: float, max_ticks: int) -> list[dict[str, Any]]:
-    from app.experiment_tmf import SCENARIO, NoiseModel, run_experiment
-    from app.experiment_tmf_trials import trial_scenario
+def _calibration_trial(k: int, stance_sd_deg: float, max_ticks: int, settings) -> list[dict[str, Any]]:
+    from experiments.tmf.experiment import run_experiment
+    from experiments.tmf.trials import trial_scenario
     from sim_fixtures.scenario import load_scenario
 
-    scenario = trial_scenario(load_scenario(SCENARIO), k, stance_sd_deg)
-    out = run_experiment(max_ticks=max_ticks, progress=False, scenario=scenario, noise=NoiseModel(), keep_rows=True)
+    scenario = trial_scenario(load_scenario(settings.scenario), k, stance_sd_deg)
+    out = run_experiment(max_ticks=max_ticks, progress=False, scenario=scenario, settings=settings, keep_rows=True)
     return [{"range": r["range"], **r["cal"]} for r in out["rows"]
             if r["range"] is not None and "od_fusion" in r["cal"]
             and ("stereo_features" in r["cal"] or "stereo_legs" in r["cal"])]
 
 
 def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, jobs: int | None = None,
-              max_ticks: int = CALIBRATION_TICKS, progress: bool = True) -> dict[str, Any]:
-    """Fit :class:`app.experiment_tmf.NoiseModel` on the static ranges of ``trials``; returns the fit and the
-    NEES before (the current defaults) and after."""
-    from app.experiment_tmf import NoiseModel
-    from app.experiment_tmf_trials import DEFAULT_STANCE_SD_DEG, map_trials
+              max_ticks: int = CALIBRATION_TICKS, progress: bool = True, settings=None) -> dict[str, Any]:
+    """Fit :class:`experiments.tmf.experiment.NoiseModel` on the static ranges of ``trials``; returns the fit and
+    the NEES before (``settings.noise``, default the committed :class:`NoiseModel`) and after. ``settings``: the
+    experiment's :class:`experiments.tmf.experiment.TmfSettings` for the calibration runs (default
+    ``TmfSettings()``)."""
+    from experiments.tmf.experiment import DEFAULT_SETTINGS, NoiseModel, TmfSettings
+    from experiments.tmf.trials import DEFAULT_STANCE_SD_DEG, map_trials
 
+    settings = DEFAULT_SETTINGS if settings is None else settings
+    if not isinstance(settings, TmfSettings):
+        raise TypeError(f"settings must be a TmfSettings, got {type(settings).__name__}")
     sd = DEFAULT_STANCE_SD_DEG if stance_sd_deg is None else float(stance_sd_deg)
     t0 = time.perf_counter()
-    per_trial = map_trials(_calibration_trial, trials, (sd, max_ticks), jobs, progress)
+    per_trial = map_trials(_calibration_trial, trials, (sd, max_ticks, settings), jobs, progress)
     ticks = [t for p in per_trial for t in p]
     if not ticks:
         raise ValueError("no calibration tick had both a stereo and an O-D fusion estimate")
@@ -136,7 +141,7 @@ def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, job
     od = np.array([t["od_fusion"] for t in ticks], float).reshape(-1, 14)
     rays = np.array([t["od_rays"] for t in ticks], float).reshape(-1, 3)  # ring error, ring spread, left error (px)
     radii = np.array([t["legs_radii"] for t in ticks if "legs_radii" in t], float).reshape(-1, 4)
-    default = NoiseModel()
+    default = settings.noise
 
     def fit_axis(rows: np.ndarray, axis: int, fallback: float) -> float:
         return fit_body_offset(rows[:, axis], rows[:, 2 + axis], rows[:, 4 + axis]) if len(rows) else fallback
@@ -183,7 +188,7 @@ def calibrate(trials=CALIBRATION_TRIALS, stance_sd_deg: float | None = None, job
         "trials": list(trials), "stance_sd_deg": sd, "max_ticks": max_ticks, "n_ticks": len(ticks),
         "n_legs_ticks": len(lg),
         "fit": dataclasses.asdict(fit),
-        "mean_nees_current": nees_of(NoiseModel()), "mean_nees_fit": nees_of(fit), "ranges": ranges,
+        "mean_nees_current": nees_of(settings.noise), "mean_nees_fit": nees_of(fit), "ranges": ranges,
         "wall_s": time.perf_counter() - t0,
     }
 
@@ -225,7 +230,7 @@ def format_calibration(out: dict[str, Any]) -> str:
                          f"{r['legs_column_px']:.2f} px)")
             lines.append(line + f"; ray {r['ray_sigma_px']:.2f} px, ring {r['ring_sigma_px']:.2f} px (farther leg "
                          f"hidden on {100 * r['ring_hidden']:.0f} %)")
-    lines.append("the defaults live in app/experiment_tmf.py (NoiseModel)")
+    lines.append("the defaults live in experiments/tmf/experiment.py (NoiseModel)")
     return "\n".join(lines)
 
 

@@ -9,7 +9,7 @@ A claim about the methods is a claim over stances, so ``--trials`` draws them: t
 on the spot at every pause by an angle drawn from N(0, ``stance_sd_deg``) (clipped to two sd) and renders with
 scenario seed ``seed + 1 + k`` (clothing texture and noise). Means over trials, with 95 % bootstrap intervals,
 are compared; the goals are judged on those means. Trials run in ``jobs`` processes; the result does not
-depend on ``jobs``.
+depend on ``jobs``. Every trial runs with one :class:`experiments.tmf.experiment.TmfSettings` (``settings``).
 """
 
 from __future__ import annotations
@@ -42,12 +42,12 @@ def trial_scenario(scenario, k: int, stance_sd_deg: float = DEFAULT_STANCE_SD_DE
     return dataclasses.replace(scenario, seed=int(scenario.seed) + 1 + int(k), target=target)
 
 
-def _one_trial(k: int, stance_sd_deg: float, max_ticks: int | None, od_right: bool) -> dict:
-    from app.experiment_tmf import SCENARIO, run_experiment
+def _one_trial(k: int, stance_sd_deg: float, max_ticks: int | None, settings) -> dict:
+    from experiments.tmf.experiment import run_experiment
     from sim_fixtures.scenario import load_scenario
 
-    scenario = trial_scenario(load_scenario(SCENARIO), k, stance_sd_deg)
-    out = run_experiment(max_ticks=max_ticks, progress=False, od_right=od_right, scenario=scenario)
+    scenario = trial_scenario(load_scenario(settings.scenario), k, stance_sd_deg)
+    out = run_experiment(max_ticks=max_ticks, progress=False, scenario=scenario, settings=settings)
     out["trial"] = k
     out["seed"] = scenario.seed
     out["pause_turn_deg"] = list(scenario.target.pause_turn_deg)
@@ -127,8 +127,14 @@ def summarise_trials(trials: list[dict], stance_sd_deg: float) -> dict:
 
 
 def run_trials(n: int, stance_sd_deg: float = DEFAULT_STANCE_SD_DEG, jobs: int | None = None,
-               max_ticks: int | None = None, od_right: bool = False, progress: bool = True, first: int = 0) -> dict:
-    """Trials ``first`` to ``first + n - 1`` of the TMF scenario, summarised (:func:`summarise_trials`)."""
+               max_ticks: int | None = None, settings=None, progress: bool = True, first: int = 0) -> dict:
+    """Trials ``first`` to ``first + n - 1`` of the TMF scenario, summarised (:func:`summarise_trials`);
+    ``settings``: the experiment's :class:`experiments.tmf.experiment.TmfSettings` (default ``TmfSettings()``)."""
+    from experiments.tmf.experiment import DEFAULT_SETTINGS, TmfSettings
+
+    settings = DEFAULT_SETTINGS if settings is None else settings
+    if not isinstance(settings, TmfSettings):
+        raise TypeError(f"settings must be a TmfSettings, got {type(settings).__name__}")
     if n < 1:
         raise ValueError(f"trials must be at least 1, got {n}")
     if first < 0:
@@ -136,7 +142,7 @@ def run_trials(n: int, stance_sd_deg: float = DEFAULT_STANCE_SD_DEG, jobs: int |
     if not (stance_sd_deg >= 0.0 and np.isfinite(stance_sd_deg)):
         raise ValueError(f"stance_sd_deg must be a finite angle >= 0, got {stance_sd_deg}")
     t0 = time.perf_counter()
-    trials = map_trials(_one_trial, range(first, first + n), (stance_sd_deg, max_ticks, od_right), jobs, progress)
+    trials = map_trials(_one_trial, range(first, first + n), (stance_sd_deg, max_ticks, settings), jobs, progress)
     out = summarise_trials(trials, stance_sd_deg)
     out["trials"]["first"] = first
     out["wall_s"] = time.perf_counter() - t0

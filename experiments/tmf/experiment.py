@@ -1,6 +1,10 @@
 """Reproduction of the TMF paper's Tables IV, V and VII in simulation (Benli, Spidalieri, Motai).
 
-    target-tracker experiment tmf [--json] [--max-ticks N]
+    target-tracker experiment tmf [--json] [--max-ticks N]      (the command line: :mod:`experiments.tmf.cli`)
+
+Every choice of method below is a field of :class:`TmfSettings` (a frozen dataclass; the defaults are the experiment
+as the README's "Multi-robot thermal fusion" section reports it), passed to :func:`run_experiment` and the helpers
+that read it: ``dataclasses.replace(TmfSettings(), ring_centre="legs_range")`` runs a variant.
 
 Scenario ``tmf_two_robots``: robot ``stereo_ir`` carries a thermal stereo pair (``ir_left``,
 ``ir_right``), robot ``omni_ir`` an omnidirectional thermal camera (``omni``). A person stands at
@@ -11,20 +15,20 @@ Per tick, with the committed thermal YOLO model (``yolo_onnx``, ``models/thermal
 on ``ir_left``, ``ir_right`` and the ring image:
 
 1. **stereo IR**: :func:`perception.stereo_thermal.locate_person` on the ``ir_left`` detection box, with
-   ``centre="legs"`` (``STEREO_CENTRE``): the midpoint of the two legs' axes, triangulated from their silhouettes
-   (:mod:`perception.stereo_legs`), where the box shows both legs (every static-range tick here; also where too
-   few features match for the paper's median, their disparities hinting the legs' range), else the paper's median
-   of the matched features; the features' own figure is reported too (``stereo_features``, "paper stereo"). The
-   features sit on whichever body part shows corners: a turned person at 0.76 m leaves them all on the far leg's
-   edge, 32 mm behind the body's centre;
+   ``centre="legs"`` (``TmfSettings.stereo_centre``): the midpoint of the two legs' axes, triangulated from their
+   silhouettes (:mod:`perception.stereo_legs`), where the box shows both legs (every static-range tick here; also
+   where too few features match for the paper's median, their disparities hinting the legs' range), else the
+   paper's median of the matched features; the features' own figure is reported too (``stereo_features``, "paper
+   stereo"). The features sit on whichever body part shows corners: a turned person at 0.76 m leaves them all on the far
+   leg's edge, 32 mm behind the body's centre;
 2. **O-D + perspective fusion**: the O-D ray through the person's centre in the ring-image box and the
    ``ir_left`` ray through the person's centre in its box (``ir_left``: the legs' midpoint from the left image
    alone, :func:`perception.stereo_legs.left_centre_bearing`, wherever the left image shows two legs, stereo fit or
-   not: in the occlusion the pole hides a leg from ``ir_right`` only, ``LEFT_CENTRE``; else the centre of the warm,
-   Otsu pixels. Ring image: the midpoint of two legs fitted to it below the horizon,
-   :func:`ring_centre` and :mod:`perception.omni_legs`, ``RING_CENTRE``; the middle of the legs' azimuths was
-   0.2-0.3 degrees off, 5-7 mm of O-D fusion error, the ring box's own centre up to ~4 degrees and the warm
-   pixels' median azimuth 0.6 degrees; ``CENTRE_METHOD = "box"`` restores the plain box centres),
+   not: in the occlusion the pole hides a leg from ``ir_right`` only, ``TmfSettings.left_centre``; else the centre
+   of the warm, Otsu pixels. Ring image: the midpoint of two legs fitted to it below the horizon,
+   :func:`ring_centre` and :mod:`experiments.tmf.omni_legs`, ``TmfSettings.ring_centre``; the middle of the legs'
+   azimuths was 0.2-0.3 degrees off, 5-7 mm of O-D fusion error, the ring box's own centre up to ~4 degrees and the warm
+   pixels' median azimuth 0.6 degrees; ``centre_method="box"`` restores the plain box centres),
    both by :func:`perception.triangulation.pixel_ray`, intersected by
    :func:`perception.triangulation.triangulate`. The paper's distance is planar, and the
    two box centres are not the same body point (the left box is cut by the image top at close range,
@@ -39,14 +43,14 @@ on ``ir_left``, ``ir_right`` and the ring image:
    whole, plus the body-point offset; ``_ray_cov_of``: each ray pixel's person-centre noise on both image axes, plus
    the ring centre's own spread where the farther leg hides), with the noise model's parameters
    (:class:`NoiseModel`) calibrated against the truth on stances the evaluation never uses (``--calibrate``,
-   :mod:`app.experiment_tmf_calibrate`; mean NEES 2 there). MAP then weighs each source's likelihood by its eq. 6
-   reliability weight (``MAP_RELIABILITY``: the covariance divided by the weight) where stereo is the features'
-   median (``LEGS_RELIABILITY``), so a sensor that sees few features of the person now counts for less: the paper's
-   MAP "according to the reliability of the sensors". Nothing learnt online scales the covariances (``blend=0``, no
-   ``CovarianceScale``): with two sources no learner can tell which one is wrong (see ``MAP_BLEND``). Two things
-   made the close-range MAP lose before: the equal split, and the ray covariance perturbing only u, which for the
-   ring camera (person left or right of the image centre) is the radial direction, so the O-D fusion claimed 6 mm
-   where its error was 20 mm.
+   :mod:`experiments.tmf.calibrate`; mean NEES 2 there). MAP then weighs each source's likelihood by its eq. 6
+   reliability weight (``TmfSettings.map_reliability``: the covariance divided by the weight) where stereo is the
+   features' median (``TmfSettings.legs_reliability``), so a sensor that sees few features of the person now counts
+   for less: the paper's MAP "according to the reliability of the sensors". Nothing learnt online scales the
+   covariances (``blend=0``, no ``CovarianceScale``): with two sources no learner can tell which one is wrong (see
+   ``TmfSettings.map_blend``). Two things made the close-range MAP lose before: the equal split, and the ray covariance
+   perturbing only u, which for the ring camera (person left or right of the image centre) is the radial direction, so
+   the O-D fusion claimed 6 mm where its error was 20 mm.
 
    The scenario's thermal cameras integrate light over each pixel column (``column_supersample = 4``), so both
    estimators resolve edges within a pixel: in the scenario as written stereo is 0.07 / 0.37 / 1.18 mm off at
@@ -57,9 +61,9 @@ on ``ir_left``, ``ir_right`` and the ring image:
 
    One run is one stance: every estimator measures a body point, not the body's centre, so its error is
    mostly a fixed offset that the stance sets, and the signs of two offsets decide whether MAP wins.
-   ``--trials N`` (:mod:`app.experiment_tmf_trials`) draws N stances and compares means over them.
+   ``--trials N`` (:mod:`experiments.tmf.trials`) draws N stances and compares means over them.
 
-Occlusion (Table V): the reliability weights of :class:`perception.reliability.ReliabilityWeights`
+Occlusion (Table V): the reliability weights of :class:`experiments.tmf.reliability.ReliabilityWeights`
 (TMF eq. 6) from per-tick feature counts: ``n_stereo = StereoResult.n_inliers`` (0 when stereo gives
 nothing) and ``n_od`` = the minimum-eigenvalue features (``cv2.goodFeaturesToTrack``, the same
 settings and warm-pixel mask as the stereo module) in the ring-image detection box (0 without one).
@@ -67,9 +71,9 @@ The window slides over every tick (15 ticks = 1.5 s), so during the occlusion it
 own counts. The weighted position multiplies each count weight by the sensor's share in that tick's MAP
 fusion and renormalises (the paper: "the MAP estimation will also be proportionally applied to the visual weighted
 target position"), the share per direction: the sensor's MAP gain matrix
-(:meth:`perception.reliability.ReliabilityWeights.weighted_gains`, ``WEIGHTED_GAINS``; the paper's MAP is per
-axis), so stereo counts across its line of sight, not along it, where it ranges worst; the counts alone
-(``weighted_eq6``) give stereo 28 % where it ranges 5 times worse than the O-D fusion. In the occlusion the pole
+(:meth:`experiments.tmf.reliability.ReliabilityWeights.weighted_gains`, ``TmfSettings.weighted_gains``; the
+paper's MAP is per axis), so stereo counts across its line of sight, not along it, where it ranges worst; the counts
+alone (``weighted_eq6``) give stereo 28 % where it ranges 5 times worse than the O-D fusion. In the occlusion the pole
 hides one leg from ``ir_right``: stereo ranges the leg it still sees and places the other by its left-image width
 (``StereoConfig.legs_one_range``), and the ``ir_left`` ray still goes through the legs' midpoint from the left image
 alone. Walking in, the pole can cut the one right edge that ranges a leg; the two legs' radii then disagree
@@ -90,29 +94,27 @@ stereo / O-D fusion gives an estimate.
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import cv2
 import numpy as np
 
+from experiments.tmf.omni_legs import fit_ring_legs
+from experiments.tmf.reliability import ReliabilityWeights
 from perception.cameras import camera_from_info, project_world
 from perception.detectors.registry import create_detector
 from perception.fleet_fusion import flat_ray
 from perception.frames import box_pixels
 from perception.fusion import MapFuser, SensorAccuracy, SensorEstimate, covariance_intersection, nees
-from perception.omni_legs import fit_ring_legs
-from perception.reliability import ReliabilityWeights
 from perception.stereo_legs import centre_bearing, left_centre_bearing
 from perception.stereo_thermal import StereoConfig, locate_person
 from perception.triangulation import pixel_ray, triangulate
 
-SCENARIO = "tmf_two_robots"
+SCENARIO = "tmf_two_robots"  # the scenario as written (TmfSettings.scenario's default)
 MODEL_PATH = "models/thermal_detector.onnx"
 RANGES = {"close": 762.0, "medium": 1300.0, "long": 1701.0}
 RANGE_TOL_MM = 50.0
@@ -124,30 +126,7 @@ STEREO_DISPARITY_SIGMA_PX = 0.5
 STEREO_LATERAL_FLOOR_PX = 2.0  # least column noise of the stereo position (the features' column spread adds to it)
 RELIABILITY_WINDOW = 15
 COV_FLOOR_M2 = 1e-10  # keeps the covariances invertible (0.01 mm: the errors here are 0.1-1 mm, not more)
-CENTRE_METHOD = "warm"  # "warm": heat-signature centre in the detection box; "box": the box centre
-RING_CENTRE = "cylinders"  # ring image: "cylinders", the legs' midpoint from two fitted cylinders; "legs_range"
-LEFT_CENTRE = "legs"  # ir_left's ray: "legs", through the legs' midpoint where stereo fitted them; "warm"
-# MAP may also fuse the O-D ray x ir_right ray when ir_right detects the person (--od-right). Off by default: it
-# shares the O-D ray with the O-D fusion, so its error is correlated with it, while MapFuser assumes independent
-# sensors. With it the two O-D triangulations are first merged by covariance intersection (consistent for any
-# correlation), then MAP-fused with stereo. Its ir_right ray goes through the warm pixels' centre (only ir_left's
-# through the legs' midpoint), so the full run with it gives MAP close 4.5, medium 3.2, long 0.98 mm (without: 0.09 /
-# 0.21 / 0.56).
-USE_OD_RIGHT = False
-OD_PAIR_CI = True
-# MapFuser blend 0 and no CovarianceScale: with two sources, neither learner can tell which one is wrong. The
-# residual-learnt variances (SensorAccuracy) see only the sum of the two and drift to an equal split (blend 0.5 gave
-# 13.6 mm at close range, where stereo alone is 2.9 mm); CovarianceScale, fitting per-source scales to the one
-# disagreement vector, blames whichever claims more variance along it (a turned person, stereo 100 mm long: it
-# scaled the O-D fusion's depth variance by 12 and stereo's by 0.4, MAP 58 mm where the O-D fusion was 3 mm). Each
-# source's own covariance, from a calibrated noise model (NoiseModel), and its eq. 6 reliability decide.
-MAP_BLEND = 0.0
-
-
-# Stereo places the person at the midpoint of the legs' axes, triangulated from their silhouettes
-# (perception.stereo_legs), and falls back to the paper's median of the matched features where the box does not show
-# two legs. "features" gives the paper's stereo alone; its figure is reported beside either way (stereo_features).
-STEREO_CENTRE = "legs"
+MIN_RELIABILITY = 1e-3  # a weight of 0 would make the covariance infinite
 
 
 @dataclass(frozen=True)
@@ -186,21 +165,122 @@ class NoiseModel:
                 raise ValueError(f"NoiseModel.{name} must be > 0, got {getattr(self, name)}")
 
 
-# MAP weighs each source's likelihood by its eq. 6 reliability weight (its covariance divided by the weight): a
-# sensor that sees few features of the person now (stereo with 5 features on a turned person's torso corners, or
-# under occlusion) counts for less than its covariance alone says.
-MAP_RELIABILITY = True
-MIN_RELIABILITY = 1e-3  # a weight of 0 would make the covariance infinite
-# The eq. 6 weights count features, so they power the likelihoods only where stereo is the features' median; the
-# legs' midpoint does not rest on them (at 0.76 m a person shows the stereo pair five corners or fewer, and their
-# weight made MAP follow the O-D fusion, four times worse there). True powers the legs' stereo too.
-LEGS_RELIABILITY = False
+CHOICES = {
+    "centre_method": ("warm", "box"),
+    "ring_centre": ("cylinders", "legs_range"),
+    "left_centre": ("legs", "warm"),
+    "stereo_centre": ("legs", "features"),
+}
 
-# The weighted position multiplies each sensor's eq. 6 count weight by its MAP share per direction (its gain matrix,
-# perception.reliability.ReliabilityWeights.weighted_gains; the paper's MAP is per axis), not by half the gain's trace:
-# a scalar share gave stereo in the occlusion as much say along its line of sight, where one pixel of disparity is
-# 40 mm at 2.9 m, as across it. False: the scalar shares.
-WEIGHTED_GAINS = True
+
+@dataclass(frozen=True)
+class TmfSettings:
+    """The experiment's choices of method, passed to :func:`run_experiment` (and to the trials and the calibration,
+    which run it); the defaults are the experiment that the README reports. ``dataclasses.replace(TmfSettings(),
+    ...)`` gives a variant.
+
+    ``scenario``: the scenario file's name (``tmf_two_robots``); :func:`run_experiment` also takes a loaded one.
+
+    ``centre_method``: ``"warm"``, the person's centre in a detection box is its heat signature's (warm, Otsu
+    pixels; in the ring image see ``ring_centre``); ``"box"``, the box centre.
+
+    ``ring_centre``: the ring image's centre, ``"cylinders"``, the midpoint of two vertical cylinders fitted to the
+    legs below the horizon (:func:`experiments.tmf.omni_legs.fit_ring_legs`); ``"legs_range"``, the middle of the
+    legs' azimuth range (0.2-0.3 degrees off: the nearer leg subtends more angle).
+
+    ``left_centre``: the ``ir_left`` ray, ``"legs"``, through the legs' midpoint from the left image alone wherever
+    it shows two legs, stereo fit or not (:func:`perception.stereo_legs.left_centre_bearing`; in the occlusion the
+    pole hides a leg from ``ir_right`` only); ``"warm"``, through the warm pixels' centre.
+
+    ``stereo_centre``: stereo places the person at ``"legs"``, the midpoint of the legs' axes triangulated from
+    their silhouettes (:mod:`perception.stereo_legs`), falling back to the paper's median of the matched features
+    where the box does not show two legs; ``"features"``, the paper's stereo alone. The features' figure is reported
+    beside either way (``stereo_features``).
+
+    ``use_od_right`` (``--od-right``): MAP also fuses the O-D ray x ``ir_right`` ray when ``ir_right`` detects the
+    person. Off: it shares the O-D ray with the O-D fusion, so its error is correlated with it, while MapFuser
+    assumes independent sensors. ``od_pair_ci``: with it, the two O-D triangulations are first merged by covariance
+    intersection (consistent for any correlation), then MAP-fused with stereo. Its ``ir_right`` ray goes through the
+    warm pixels' centre (only ``ir_left``'s through the legs' midpoint), so the full run with it gives MAP close 4.5,
+    medium 3.2, long 0.98 mm (without: 0.09 / 0.21 / 0.56).
+
+    ``map_blend``: MapFuser's blend, 0, and no CovarianceScale: with two sources, neither learner can tell which one
+    is wrong. The residual-learnt variances (SensorAccuracy) see only the sum of the two and drift to an equal split
+    (blend 0.5 gave 13.6 mm at close range, where stereo alone is 2.9 mm); CovarianceScale, fitting per-source scales
+    to the one disagreement vector, blames whichever claims more variance along it (a turned person, stereo 100 mm
+    long: it scaled the O-D fusion's depth variance by 12 and stereo's by 0.4, MAP 58 mm where the O-D fusion was 3
+    mm). Each source's own covariance, from a calibrated noise model (``noise``), and its eq. 6 reliability decide.
+
+    ``map_reliability``: MAP weighs each source's likelihood by its eq. 6 reliability weight (its covariance divided
+    by the weight): a sensor that sees few features of the person now (stereo with 5 features on a turned person's
+    torso corners, or under occlusion) counts for less than its covariance alone says. ``legs_reliability``: the eq.
+    6 weights count features, so they power the likelihoods only where stereo is the features' median; the legs'
+    midpoint does not rest on them (at 0.76 m a person shows the stereo pair five corners or fewer, and their weight
+    made MAP follow the O-D fusion, four times worse there). True powers the legs' stereo too.
+
+    ``weighted_gains``: the weighted position multiplies each sensor's eq. 6 count weight by its MAP share per
+    direction (its gain matrix, :meth:`experiments.tmf.reliability.ReliabilityWeights.weighted_gains`; the paper's
+    MAP is per axis), not by half the gain's trace: a scalar share gave stereo in the occlusion as much say along its
+    line of sight, where one pixel of disparity is 40 mm at 2.9 m, as across it. False: the scalar shares.
+
+    ``noise``: the estimators' noise models (:class:`NoiseModel`, calibrated by ``--calibrate``).
+
+    ``pause_s``: how long the person stands at each waypoint and before setting off, in seconds (None: the
+    scenario's own, 5 s in ``tmf_two_robots``); the run is shortened by the time saved (:func:`with_pauses`). The
+    tests run the scenario with 1 s pauses: the same stances and walk, a fifth of the static ticks.
+    """
+
+    scenario: str = SCENARIO
+    centre_method: str = "warm"
+    ring_centre: str = "cylinders"
+    left_centre: str = "legs"
+    stereo_centre: str = "legs"
+    use_od_right: bool = False
+    od_pair_ci: bool = True
+    map_blend: float = 0.0
+    map_reliability: bool = True
+    legs_reliability: bool = False
+    weighted_gains: bool = True
+    noise: NoiseModel = NoiseModel()
+    pause_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.scenario, str) or not self.scenario:
+            raise ValueError(f"TmfSettings.scenario must be a scenario name, got {self.scenario!r}")
+        for name, allowed in CHOICES.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"TmfSettings.{name} must be one of {', '.join(map(repr, allowed))}, "
+                                 f"got {getattr(self, name)!r}")
+        for name in ("use_od_right", "od_pair_ci", "map_reliability", "legs_reliability", "weighted_gains"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"TmfSettings.{name} must be True or False, got {getattr(self, name)!r}")
+        b = self.map_blend
+        if isinstance(b, bool) or not isinstance(b, (int, float)) or not 0.0 <= b <= 1.0:
+            raise ValueError(f"TmfSettings.map_blend must be a number in [0, 1], got {b!r}")
+        if not isinstance(self.noise, NoiseModel):
+            raise ValueError(f"TmfSettings.noise must be a NoiseModel, got {type(self.noise).__name__}")
+        p = self.pause_s
+        if p is not None and (isinstance(p, bool) or not isinstance(p, (int, float)) or not 0.0 < p < math.inf):
+            raise ValueError(f"TmfSettings.pause_s must be None or a number of seconds > 0, got {p!r}")
+
+
+DEFAULT_SETTINGS = TmfSettings()
+
+
+def with_pauses(scenario, pause_s: float | None):
+    """``scenario`` with its target standing ``pause_s`` seconds at each waypoint and before it sets off, and the
+    run shortened by the time that saves (so that it still ends as long after the last waypoint; a looping target's
+    run keeps its length); ``None``: as it is. Pauses no longer than the scenario's own only."""
+    if pause_s is None or scenario.target is None:
+        return scenario
+    t = scenario.target
+    if pause_s > t.pause_s or pause_s > t.start_delay_s:
+        raise ValueError(f"pause_s {pause_s} s is longer than the scenario's own pauses ({t.pause_s} s, start "
+                         f"delay {t.start_delay_s} s)")
+    saved = (t.start_delay_s - pause_s) + (t.pause_s - pause_s) * (len(t.waypoints_m) - 1)
+    target = replace(t, pause_s=float(pause_s), start_delay_s=float(pause_s))
+    return replace(scenario, target=target, duration_s=scenario.duration_s - (0.0 if t.loop else saved))
+
 
 # Paper numbers, copied from the text of 000_47c1b75c9cf496a4.txt.
 PAPER: dict[str, Any] = {
@@ -263,25 +343,28 @@ def _warm_pixels(image, box) -> tuple[np.ndarray, np.ndarray] | None:
     return xs.astype(float) + x0, ys.astype(float) + y0
 
 
-def person_centre(image, box, info) -> tuple[float, float]:
-    """The person's centre inside a detection box: its heat signature's centre, the box centre as a fallback.
+def person_centre(image, box, info, settings: TmfSettings = DEFAULT_SETTINGS) -> tuple[float, float]:
+    """The person's centre inside a detection box: its heat signature's centre, the box centre as a fallback
+    (``settings.centre_method``).
 
     Perspective image: the centroid of the warm pixels. Ring (omni) image: see :func:`_ring_centre`.
     """
-    return ring_centre(image, box, info)[:2] if info.model == "omni" else _perspective_centre(image, box)
+    if info.model == "omni":
+        return ring_centre(image, box, info, settings)[:2]
+    return _perspective_centre(image, box, settings)
 
 
-def ring_centre(image, box, info) -> tuple[float, float, float]:
+def ring_centre(image, box, info, settings: TmfSettings = DEFAULT_SETTINGS) -> tuple[float, float, float]:
     """:func:`person_centre` in the ring image, with the extra bearing spread (radians) of its centre: where the
-    farther leg hides behind the nearer one (:attr:`perception.omni_legs.RingLegsFit.centre_sd_rad`), else 0."""
-    if CENTRE_METHOD == "box":
+    farther leg hides behind the nearer one (:attr:`experiments.tmf.omni_legs.RingLegsFit.centre_sd_rad`), else 0."""
+    if settings.centre_method == "box":
         return (*_centre(box), 0.0)
-    c = _ring_centre(image, box, info)
+    c = _ring_centre(image, box, info, settings)
     return (*_centre(box), 0.0) if c is None else c
 
 
-def _perspective_centre(image, box) -> tuple[float, float]:
-    if CENTRE_METHOD == "box":
+def _perspective_centre(image, box, settings: TmfSettings = DEFAULT_SETTINGS) -> tuple[float, float]:
+    if settings.centre_method == "box":
         return _centre(box)
     px = _warm_pixels(image, box)
     if px is None:
@@ -290,7 +373,7 @@ def _perspective_centre(image, box) -> tuple[float, float]:
     return float(xs.mean()), float(ys.mean())
 
 
-def _ring_centre(image, box, info) -> tuple[float, float, float] | None:
+def _ring_centre(image, box, info, settings: TmfSettings = DEFAULT_SETTINGS) -> tuple[float, float, float] | None:
     """The bearing of a person's vertical axis in the ring image: the legs' midpoint (x, y and its own spread).
 
     The axis-aligned box's centre is off the person's azimuth (the person is a radial wedge: up to ~4 degrees
@@ -304,9 +387,9 @@ def _ring_centre(image, box, info) -> tuple[float, float, float] | None:
     pixels below the camera's horizon (a level ray: below the camera's height) reached from the horizon inwards
     without a break, per azimuth within the azimuth range of the warm part above the horizon; the azimuths whose
     unbroken run is at least half the longest are the legs. That leaves out warm things below or beside the
-    person (a robot's wheels, a radiator) that the Otsu mask joins to the legs. With ``RING_CENTRE = "cylinders"``
-    (the default) two vertical cylinders are then fitted to the ring image over that azimuth range
-    (:func:`perception.omni_legs.fit_ring_legs`: the feet's depressions give each leg's range, so the nearer leg's
+    person (a robot's wheels, a radiator) that the Otsu mask joins to the legs. With ``settings.ring_centre ==
+    "cylinders"`` (the default) two vertical cylinders are then fitted to the ring image over that azimuth range
+    (:func:`experiments.tmf.omni_legs.fit_ring_legs`: the feet's depressions give each leg's range, so the nearer leg's
     larger angle no longer biases the middle) and the bearing is their axes' midpoint; ``"legs_range"`` keeps the
     middle of the range. The third value returned is the fit's own bearing spread where the farther leg hides.
     Falls back to the warm pixels' median azimuth when there is no part above or below the horizon. The radius
@@ -347,7 +430,7 @@ def _ring_centre(image, box, info) -> tuple[float, float, float] | None:
         if run.max() >= 3:
             legs = az[run >= 0.5 * run.max()]
             azimuth = 0.5 * (float(legs.min()) + float(legs.max()))
-            if RING_CENTRE == "cylinders":
+            if settings.ring_centre == "cylinders":
                 fit = fit_ring_legs(image, info, (float(legs.min()), float(legs.max())))
                 if fit is not None:
                     azimuth, spread = fit.centre_azimuth_rad, fit.centre_sd_rad
@@ -536,35 +619,33 @@ def _mean(xs) -> float | None:
 def run_experiment(
     max_ticks: int | None = None,
     progress: bool = True,
-    od_right: bool | None = None,
     scenario=None,
-    noise: NoiseModel | None = None,
-    reliability: bool | None = None,
+    settings: TmfSettings = DEFAULT_SETTINGS,
     keep_rows: bool = False,
 ) -> dict:
-    """One run of ``scenario`` (default: ``tmf_two_robots`` as written); :mod:`app.experiment_tmf_trials` runs
-    it over drawn stances. ``noise``: the estimators' noise models (default :class:`NoiseModel`, calibrated);
-    ``reliability``: MAP weighs each source's likelihood by its eq. 6 weight (default ``MAP_RELIABILITY``);
-    ``keep_rows``: the result also holds every tick's row (``rows``), with the calibration data (``cal``)."""
-    use_od_right = USE_OD_RIGHT if od_right is None else bool(od_right)
-    noise = NoiseModel() if noise is None else noise
-    use_reliability = MAP_RELIABILITY if reliability is None else bool(reliability)
+    """One run of ``scenario`` (a loaded scenario; default: ``settings.scenario`` as written, ``tmf_two_robots``);
+    :mod:`experiments.tmf.trials` runs it over drawn stances. ``settings``: the choices of method and the noise
+    model (:class:`TmfSettings`); ``keep_rows``: the result also holds every tick's row (``rows``), with the
+    calibration data (``cal``)."""
+    if not isinstance(settings, TmfSettings):
+        raise TypeError(f"settings must be a TmfSettings, got {type(settings).__name__}")
+    noise = settings.noise
     from sim_fixtures.scenario import load_scenario
     from sim_fixtures.simulator import Simulator
 
-    scenario = load_scenario(SCENARIO) if scenario is None else scenario
+    scenario = with_pauses(load_scenario(settings.scenario) if scenario is None else scenario, settings.pause_s)
     sim = Simulator(scenario)
     infos = sim.camera_infos()
     i_left, i_right = infos["stereo_ir"]["ir_left"], infos["stereo_ir"]["ir_right"]
     i_omni = infos["omni_ir"]["omni"]
     baseline = float(np.linalg.norm(np.subtract(i_left.mount_m, i_right.mount_m)))
     det = create_detector("yolo_onnx", model_path=MODEL_PATH, threads=1)
-    cfg = StereoConfig(centre=STEREO_CENTRE)
+    cfg = StereoConfig(centre=settings.stereo_centre)
     fuser = MapFuser(
         mode="map",
         prior="average",
         accuracy=SensorAccuracy(alpha=0.05, initial=0.01, floor=1e-6),
-        blend=MAP_BLEND,
+        blend=settings.map_blend,
     )
     rel = ReliabilityWeights(window=RELIABILITY_WINDOW)
 
@@ -623,15 +704,15 @@ def run_experiment(
         n_od = 0
         if d_omni is not None:
             n_od = _od_features(bo.images["omni"], d_omni.box, cfg)
-            uo, vo, spread_o = ring_centre(bo.images["omni"], d_omni.box, i_omni)
+            uo, vo, spread_o = ring_centre(bo.images["omni"], d_omni.box, i_omni, settings)
             for name, d, info, img in (
                 ("od_fusion", d_left, i_left, "ir_left"),
                 ("od_right", d_right, i_right, "ir_right"),
             ):
-                if d is None or (name == "od_right" and not use_od_right):
+                if d is None or (name == "od_right" and not settings.use_od_right):
                     continue
-                up, vp = person_centre(bs.images[img], d.box, info)
-                if name == "od_fusion" and LEFT_CENTRE == "legs":  # from the left image alone, stereo fit or not
+                up, vp = person_centre(bs.images[img], d.box, info, settings)
+                if name == "od_fusion" and settings.left_centre == "legs":  # the left image alone, stereo fit or not
                     bearing = (centre_bearing(left_legs) if left_legs is not None else
                                left_centre_bearing(bs.images[img], d.box, info.fx, info.cx))
                     if bearing is not None:
@@ -671,7 +752,7 @@ def run_experiment(
             est["average"] = 0.5 * (est["stereo"] + est["od_fusion"])
         od = [s for s in ("od_fusion", "od_right") if s in est]
         map_in = dict(est)
-        if len(od) == 2 and OD_PAIR_CI:  # the two share the O-D ray: correlated, so covariance intersection
+        if len(od) == 2 and settings.od_pair_ci:  # the two share the O-D ray: correlated, so covariance intersection
             m, c = covariance_intersection((np.array([est[s] for s in od]), np.array([covs[s] for s in od])))
             map_in["od"], covs["od"] = np.asarray(m, float), np.asarray(c, float)
             od = ["od"]
@@ -679,8 +760,8 @@ def run_experiment(
         if sources:
             map_covs = {s: covs[s] for s in sources}
             features_stereo = stereo_ok and res.centre_method == "features"
-            if (use_reliability and "stereo" in map_covs and len(sources) > 1  # eq. 6 weights as likelihood powers
-                    and (features_stereo or LEGS_RELIABILITY)):
+            if (settings.map_reliability and "stereo" in map_covs and len(sources) > 1  # eq. 6 likelihood powers
+                    and (features_stereo or settings.legs_reliability)):
                 map_covs = {s: c / max(w_s if s == "stereo" else w_od, MIN_RELIABILITY) for s, c in map_covs.items()}
             fused = fuser.fuse([SensorEstimate(s, "thermal", map_in[s], map_covs[s], bs.t) for s in sources])
             if fused is not None:
@@ -696,7 +777,7 @@ def run_experiment(
                 od_share = sum(max(shares.get(s, 0.0), 0.0) for s in ("od_fusion", "od"))
                 weights = rel.scaled(od_share, max(shares["stereo"], 0.0))
                 row["w_od_map"] = weights[0]
-            if weights is not None and WEIGHTED_GAINS:  # per direction: each sensor's MAP gain matrix
+            if weights is not None and settings.weighted_gains:  # per direction: each sensor's MAP gain matrix
                 g_od = sum(map_gains[s] for s in ("od_fusion", "od") if s in map_gains)
                 est["weighted"] = rel.weighted_gains(est["od_fusion"], est["stereo"], g_od, map_gains["stereo"])
             else:
@@ -738,7 +819,7 @@ def run_experiment(
             )
     if progress:
         print(file=sys.stderr)
-    out = _summarise(rows, n_ticks, time.perf_counter() - t0, use_od_right, noise, use_reliability)
+    out = _summarise(rows, n_ticks, time.perf_counter() - t0, settings)
     if keep_rows:
         out["rows"] = rows
     return out
@@ -748,8 +829,8 @@ def _stat(rows, key) -> float | None:
     return _mean([r.get(key) for r in rows])
 
 
-def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool, noise: NoiseModel,
-               use_reliability: bool) -> dict:
+def _summarise(rows: list[dict], n_ticks: int, wall_s: float, settings: TmfSettings) -> dict:
+    noise = settings.noise
     ranges: dict[str, dict] = {}
     for name in ("close", "medium", "long"):
         sel = [r for r in rows if r["range"] == name]
@@ -807,7 +888,7 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
         if singles and occlusion["weighted_mm"] is not None:
             goals["weighted_at_or_below_better_single"] = bool(occlusion["weighted_mm"] <= min(singles) + 1e-9)
     return {
-        "scenario": SCENARIO,
+        "scenario": settings.scenario,
         "ticks": n_ticks,
         "wall_s": wall_s,
         "ranges": ranges,
@@ -822,17 +903,17 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
             "method's own ticks (n_*), 'both' on the common ticks",
             "O-D fusion: rays projected to the ground plane before triangulate()",
             "MAP: MapFuser(map, average prior, blend 0) over each source's own covariance"
-            + (", divided by its eq. 6 reliability weight" if use_reliability else "")
-            + ("; third source O-D ray x ir_right ray" if use_od_right else ""),
+            + (", divided by its eq. 6 reliability weight" if settings.map_reliability else "")
+            + ("; third source O-D ray x ir_right ray" if settings.use_od_right else ""),
             f"noise model (calibrated on trials 1000-1015, never these ticks' truth): ray {noise.ray_sigma_px:g} px, "
             f"ring {noise.ring_sigma_px:g} px, "
             f"stereo body offset {noise.stereo_body_depth_m * 1e3:.1f} mm along the line of sight, "
             f"{noise.stereo_body_lateral_m * 1e3:.1f} mm across (features); legs' midpoint "
             f"{noise.legs_disparity_px:g} px of disparity, {noise.legs_column_px:g} px of column noise, "
             f"{noise.legs_width_px:g} px on a leg's width (one leg hidden from ir_right)",
-            f"stereo: the midpoint of the legs' axes from their silhouettes (StereoConfig(centre={STEREO_CENTRE!r})), "
-            "else the paper's median of the matched features; stereo_features: the features' point on every "
-            "stereo tick",
+            "stereo: the midpoint of the legs' axes from their silhouettes "
+            f"(StereoConfig(centre={settings.stereo_centre!r})), else the paper's median of the matched features; "
+            "stereo_features: the features' point on every stereo tick",
             "*_nees: mean NEES of the claimed (MAP: fused) covariance against the truth; 2 when honest",
             "ray centres: ir_left, the legs' midpoint from the left image alone where it shows two legs, else the "
             "warm-pixel (heat signature) centre in the box; ring image: the midpoint of two cylinders fitted to the "
@@ -840,7 +921,7 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
             "n_od: min-eigenvalue features (goodFeaturesToTrack, warm mask) in the ring-image detection box",
             "weighted: the eq. 6 count weights times each sensor's share in that tick's MAP fusion, renormalised "
             "(the paper's 'MAP estimation proportionally applied to the visual weighted target position'), "
-            + ("the share per direction (each sensor's MAP gain matrix); " if WEIGHTED_GAINS else "")
+            + ("the share per direction (each sensor's MAP gain matrix); " if settings.weighted_gains else "")
             + "weighted_eq6: the count weights alone; mean_w_od_map: the scalar share (half the gain's trace)",
             "one run is one stance of the person: its errors are mostly fixed offsets; --trials N compares the "
             "methods over N drawn stances",
@@ -848,49 +929,7 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, use_od_right: bool
     }
 
 
-# -- command line ------------------------------------------------------------------------------------------------
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
-    parser.add_argument("--max-ticks", type=int, metavar="N", help="stop after N ticks")
-    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    parser.add_argument(
-        "--od-right",
-        action="store_true",
-        help="MAP also fuses the O-D ray with the ir_right ray (correlated with the O-D fusion)",
-    )
-    parser.add_argument(
-        "--trials",
-        type=int,
-        metavar="N",
-        help="run N drawn stances (the person turned at every pause, the seed moved on) and compare means over "
-        "trials with 95%% intervals instead of the one scenario as written",
-    )
-    parser.add_argument(
-        "--stance-sd-deg",
-        type=float,
-        default=15.0,
-        metavar="DEG",
-        help="with --trials: standard deviation of the turn at each pause (default 15)",
-    )
-    parser.add_argument(
-        "--first-trial",
-        type=int,
-        default=0,
-        metavar="K",
-        help="with --trials: draw trials K to K+N-1 (default 0; other K give fresh stances to check a result on)",
-    )
-    parser.add_argument(
-        "--calibrate",
-        action="store_true",
-        help="fit the estimators' noise models (NoiseModel) against the truth on calibration stances 1000-1015 "
-        "and print them, with the NEES before and after",
-    )
-    parser.add_argument(
-        "--jobs", type=int, metavar="J", help="with --trials or --calibrate: worker processes (default: up to 2)"
-    )
-    parser.add_argument("--plot", metavar="PNG", help="with --trials: write a picture of every trial's errors")
-
-
+# -- the tables ------------------------------------------------------------------------------------------------
 def _f(v, nd=1) -> str:
     return "   n/a" if v is None else f"{v:6.{nd}f}"
 
@@ -936,72 +975,3 @@ def format_tables(out: dict) -> str:
     ]
     lines += [f"note: {n}" for n in out["notes"]]
     return "\n".join(lines)
-
-
-def run(args: argparse.Namespace) -> int:
-    max_ticks = getattr(args, "max_ticks", None)
-    if max_ticks is not None and max_ticks < 1:
-        print("--max-ticks must be at least 1", file=sys.stderr)
-        return 2
-    progress, od_right = not getattr(args, "quiet", False), bool(getattr(args, "od_right", False))
-    trials = getattr(args, "trials", None)
-    if trials is None and getattr(args, "plot", None):
-        print("--plot needs --trials", file=sys.stderr)
-        return 2
-    if getattr(args, "calibrate", False):
-        if trials is not None:
-            print("--calibrate draws its own stances: leave out --trials", file=sys.stderr)
-            return 2
-        from app.experiment_tmf_calibrate import calibrate, format_calibration
-
-        try:
-            cal = calibrate(jobs=getattr(args, "jobs", None), progress=progress)
-        except ValueError as exc:  # map_trials checks --jobs before any stance starts
-            print(f"--calibrate: {exc}", file=sys.stderr)
-            return 2
-        print(json.dumps(cal) if getattr(args, "json", False) else format_calibration(cal))
-        return 0
-    if trials is not None:
-        from app.experiment_tmf_trials import format_trials, run_trials
-
-        plot = getattr(args, "plot", None)
-        if plot and not plot.lower().endswith((".png", ".jpg", ".jpeg")):
-            print(f"--plot {plot}: expected a .png or .jpg file", file=sys.stderr)
-            return 2
-        sd, jobs = getattr(args, "stance_sd_deg", 15.0), getattr(args, "jobs", None)
-        try:
-            out = run_trials(trials, sd, jobs=jobs, max_ticks=max_ticks, od_right=od_right, progress=progress,
-                             first=getattr(args, "first_trial", 0))
-        except ValueError as exc:  # the arguments are checked before any trial starts
-            print(f"--trials: {exc}", file=sys.stderr)
-            return 2
-        out["paper"] = PAPER
-        if plot:
-            from app.viz.plot_trials import write_trials_plot
-
-            try:
-                write_trials_plot(out, plot)
-            except OSError as exc:
-                print(exc, file=sys.stderr)
-                return 1
-            print(f"wrote {plot}", file=sys.stderr)
-        print(json.dumps(out) if getattr(args, "json", False) else format_trials(out))
-        return 0
-    out = run_experiment(max_ticks=max_ticks, progress=progress, od_right=od_right)
-    if getattr(args, "json", False):
-        print(json.dumps(out))
-    else:
-        print(format_tables(out))
-    return 0
-
-
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(
-        prog="target-tracker experiment tmf", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    add_arguments(p)
-    return run(p.parse_args(argv))
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
