@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 RUN_DIR ?= runs/square
 SCENARIO ?= square
 
-.PHONY: run test test-quick bench experiment-tmf experiment-tmf-checks experiment-tmf-trials lint install install-test clean
+.PHONY: run test test-quick scenarios bench experiment-tmf experiment-tmf-checks experiment-tmf-trials lint install install-test clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -32,11 +32,23 @@ run: install
 		--record $(RUN_DIR)/run.rrd
 	$(BIN)/target-tracker plot $(RUN_DIR)/trace.jsonl --out $(RUN_DIR)/run.png --scenario $(SCENARIO)
 
+# both cores: pytest-xdist, a test module per worker at a time (module fixtures are built once per module)
+TEST_JOBS ?= 2
+
 test: install-test
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadscope
 
 test-quick: install-test
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadscope -m "not slow"
+
+# Every shipped scenario whole, with the committed detector: the figures of the README's "How well it does" and
+# fleet tables (the suite runs short versions of these and asserts the same outcomes).
+SCENARIO_RUNS := square hide_and_seek bystander fleet_relay
+scenarios: install
+	@mkdir -p runs/scenarios
+	@for s in $(SCENARIO_RUNS); do \
+		$(BIN)/target-tracker run $$s --headless --quiet --report runs/scenarios/$$s.json || exit 1; done
+	$(BIN)/target-tracker run tmf_two_robots --headless --quiet --max-ticks 150 --report runs/scenarios/tmf_two_robots.json
 
 bench: install-test
 	$(BIN)/python -m bench.bench_render --json runs/bench/render.json

@@ -41,7 +41,7 @@ def test_two_processes_converge_on_the_same_fused_estimate_and_assignment(tmp_pa
     pairs = []
     for ln in stereo:  # the two processes tick on their own clocks: match ticks by the fleet's wall time
         j = int(np.argmin(abs(t_omni - ln["fleet_t"])))
-        if abs(t_omni[j] - ln["fleet_t"]) < 0.05:
+        if abs(t_omni[j] - ln["fleet_t"]) < 0.1:  # under a tick apart at 15 Hz, even on a loaded machine
             pairs.append((ln, omni[j]))
     assert len(pairs) >= 20
     # The same up to the processes' timing: each fuses its own newest observation with the other's last one

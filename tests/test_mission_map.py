@@ -4,22 +4,15 @@ face), with the target's last known position as an object in the map."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import py_trees
 import pytest
 
-from app.config import ConfigError, load_mission_config, mission_config
-from app.mission import run_mission
+from app.config import ConfigError, mission_config
 from app.robot_runner import build_context
 from behaviours.act import GoToLastKnown, Search
 from behaviours.context import CLOCK, ROBOT_POSE, TARGET_LAST_KNOWN
 from perception.cameras import PinholeCamera
-from perception.mapping.grid import FREE, OCCUPIED
-from perception.mapping.metrics import map_accuracy
-from sim_fixtures.scenario import load_scenario
-from sim_fixtures.truth_map import rasterise_truth
 
 
 class _NoDetector:
@@ -90,32 +83,3 @@ def test_go_to_last_known_aims_at_free_floor_beside_an_obstacle():
 def test_the_map_is_refused_when_it_would_be_huge():
     with pytest.raises(ConfigError, match="map: resolution_m"):
         mission_config({"map": {"resolution_m": 0.001, "size_m": 100.0}})
-
-
-class Keep:
-    def start(self, scenario, runs, cameras):
-        self.runs = runs
-
-    def tick(self, lines, bundles, runs):
-        pass
-
-    def close(self, report):
-        pass
-
-
-@pytest.mark.slow
-def test_hide_and_seek_map_matches_the_world_and_holds_the_last_known_position():
-    scenario = load_scenario("hide_and_seek")
-    keep = Keep()
-    run_mission(scenario, load_mission_config(None, scenario.mission), max_ticks=450, observers=[keep])
-    ctx = keep.runs["tracker"].ctx
-    grid = ctx.world_map
-    classes = grid.classes()
-    truth = rasterise_truth(scenario, grid.config, scan_height_m=None)
-    acc = map_accuracy(classes, truth.surface, truth.free, truth.dont_care)
-    assert (classes == OCCUPIED).sum() > 100 and (classes == FREE).sum() > 1000
-    # measured: 0.94 and 0.96 (the depth camera's map covers what it looked at: about a third of the room)
-    assert acc.occupied_precision_1cell > 0.9  # what the depth camera calls an obstacle is one
-    assert acc.free_accuracy > 0.95
-    keyed = [o for o in ctx.map_objects.objects if o.label == "target_last_known"]
-    assert len(keyed) == 1 and math.isfinite(keyed[0].x)

@@ -51,7 +51,9 @@ def _inside(box, shape):
     return w > 0 and h > 0 and x >= 0 and y >= 0 and x + w <= shape[1] and y + h <= shape[0]
 
 
-@pytest.mark.parametrize("name,bound", [("kcf", 0.85), ("csrt", 0.8), ("mil", 0.8)])
+# MIL samples from a random generator inside OpenCV that no seed reaches (cv2.setRNGSeed does not make it repeat):
+# its mean IoU here depends on the MIL tracks run before it in the process, seen 0.73-0.92
+@pytest.mark.parametrize("name,bound", [("kcf", 0.85), ("csrt", 0.8), ("mil", 0.7)])
 def test_tracker_follows_a_crossing_robot(crossing, name, bound):
     trk = create_tracker(name)
     ious = _follow(trk, crossing)
