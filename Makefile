@@ -32,14 +32,17 @@ run: install
 		--record $(RUN_DIR)/run.rrd
 	$(BIN)/target-tracker plot $(RUN_DIR)/trace.jsonl --out $(RUN_DIR)/run.png --scenario $(SCENARIO)
 
-# both cores: pytest-xdist, a test module per worker at a time (module fixtures are built once per module)
+# both cores: pytest-xdist, a test module per worker at a time (module fixtures are built once per module); then,
+# alone, the tests paced by the wall clock across processes (marked realtime)
 TEST_JOBS ?= 2
 
 test: install-test
-	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadscope
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadscope -m "not realtime"
+	$(BIN)/python -m pytest -q -m realtime
 
 test-quick: install-test
-	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadscope -m "not slow"
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadscope -m "not slow and not realtime"
+	$(BIN)/python -m pytest -q -m "realtime and not slow"
 
 # Every shipped scenario whole, with the committed detector: the figures of the README's "How well it does" and
 # fleet tables (the suite runs short versions of these and asserts the same outcomes).

@@ -1,5 +1,9 @@
 """Two robots as two processes, one tree each, sharing over zenoh on loopback: both reach the same fused
-estimate and the same assignment (`target-tracker run tmf_two_robots --robot NAME --transport zenoh`)."""
+estimate and the same assignment (`target-tracker run tmf_two_robots --robot NAME --transport zenoh`).
+
+Marked ``realtime``: each process renders its own world at 15 Hz on the wall clock, and when other work takes
+the cores the two fall behind by different amounts and fuse each other's older views (seen: 0.2 m apart). So
+``make test`` runs these after the parallel part, on an otherwise idle machine."""
 
 from __future__ import annotations
 
@@ -12,6 +16,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip("zenoh")
+pytestmark = pytest.mark.realtime
 
 
 def _free_port() -> int:
@@ -41,7 +46,7 @@ def test_two_processes_converge_on_the_same_fused_estimate_and_assignment(tmp_pa
     pairs = []
     for ln in stereo:  # the two processes tick on their own clocks: match ticks by the fleet's wall time
         j = int(np.argmin(abs(t_omni - ln["fleet_t"])))
-        if abs(t_omni[j] - ln["fleet_t"]) < 0.1:  # under a tick apart at 15 Hz, even on a loaded machine
+        if abs(t_omni[j] - ln["fleet_t"]) < 0.05:
             pairs.append((ln, omni[j]))
     assert len(pairs) >= 20
     # The same up to the processes' timing: each fuses its own newest observation with the other's last one
