@@ -18,7 +18,7 @@ import py_trees
 from tqdm import tqdm
 
 from app.config import ConfigError, MissionConfig
-from app.robot_io import Clock, CommandSink, FlatOutClock, FrameSource
+from app.robot_io import Clock, CommandSink, FlatOutClock, FrameSource, SourceInfo
 from app.robot_runner import RobotRun, attach_fleet, build_context, calibrated_cameras, make_robot_run, tick_robot
 from app.run_metrics import summarise, truth_fields
 from app.transport.inprocess import InProcessBus, InProcessTransport
@@ -134,8 +134,10 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
     return out
 
 
-def _build_runs(info, config: MissionConfig, chosen: list[str], mission_t: list[float],
-                detector_factory, tracker_factory, transport_factory) -> tuple[dict[str, RobotRun], list[Any]]:
+def _build_runs(info: SourceInfo, config: MissionConfig, chosen: list[str], mission_t: list[float],
+                detector_factory: Callable[[str], Any] | None,
+                tracker_factory: Callable[[str], Callable[[], Any]] | None,
+                transport_factory: TransportFactory | None) -> tuple[dict[str, RobotRun], list[Any]]:
     fleet_on = config.fleet.enabled and (transport_factory is not None or len(chosen) > 1)
     if fleet_on and transport_factory is None:
         bus = InProcessBus()
@@ -164,7 +166,7 @@ def _build_runs(info, config: MissionConfig, chosen: list[str], mission_t: list[
     return runs, transports
 
 
-def _report(info, config: MissionConfig, runs: dict[str, RobotRun], lines: list[dict[str, Any]],
+def _report(info: SourceInfo, config: MissionConfig, runs: dict[str, RobotRun], lines: list[dict[str, Any]],
             loop_ms: list[float], wall_s: float, overruns: int) -> dict[str, Any]:
     counters = {name: vars(r.ctx.counters) for name, r in runs.items()}
     for name, r in runs.items():

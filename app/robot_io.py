@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 from perception.frames import CameraInfo, FrameBundle
@@ -45,7 +45,6 @@ class SourceInfo:
     target_class: str | None = None  # the target's class when the source knows it (the simulator does)
     has_truth: bool = False  # bundles carry ground truth: the report gets RMSE, NEES and collisions
     world: Any = None  # the simulated world (a sim_fixtures Scenario) for viewers that draw it; None on a robot
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 class FrameSource(Protocol):
