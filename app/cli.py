@@ -97,6 +97,9 @@ def _parser() -> argparse.ArgumentParser:
 
     add_calibrate_arguments(sub.add_parser("calibrate", help="thermal camera (intrinsics, stereo, omni) and "
                                                              "camera-to-laser calibration from heated-board views"))
+    from app.stereo_depth_command import add_arguments as add_stereo_depth_arguments
+
+    add_stereo_depth_arguments(sub.add_parser("stereo-depth", help="depth map of one calibrated stereo pair (SGBM)"))
 
     rec = sub.add_parser("recording", help="inspect and verify recorded fixture streams")
     rec_sub = rec.add_subparsers(dest="action", required=True, metavar="ACTION")
@@ -325,6 +328,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from app.calibrate_command import run as run_calibrate
 
             return run_calibrate(args)
+        if args.command == "stereo-depth":
+            from app.stereo_depth_command import run as run_stereo_depth
+
+            return run_stereo_depth(args)
         if args.command == "dataset":
             return _dataset(args)
         if args.command == "detector":

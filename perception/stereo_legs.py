@@ -211,7 +211,8 @@ def _mad_sd(v: np.ndarray) -> float:
 def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float, float], fx: float, cx: float,
              baseline_m: float, range_hint_m: float, min_rows: int = 8, tolerance: float = 0.25,
              min_width_px: int = 3, width_tolerance_px: float = WIDTH_TOLERANCE_PX,
-             one_range: bool = True, radius_tolerance_px: float = RADIUS_TOLERANCE_PX) -> LegsFit | None:
+             one_range: bool = True, radius_tolerance_px: float = RADIUS_TOLERANCE_PX,
+             doffs_px: float = 0.0) -> LegsFit | None:
     """The two legs' axes inside ``box`` (left-image pixels) of a rectified, level pair; None when the box does not
     show two legs in enough rows, or the right image does not show their edges near the hinted disparity.
 
@@ -225,6 +226,9 @@ def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float
     ranged leg's radius (``ranged`` says which), where both of the ranged leg's right edges show (its width vouches
     for them); without it, both legs must be ranged.
 
+    ``doffs_px`` is the right camera's principal point's offset, ``cx_right - cx_left``: right-image edges are
+    read at their own columns and moved by it into the left camera's principal point, where the geometry is.
+
     Inputs are checked by the caller (:func:`perception.stereo_thermal.locate_person`): grey uint8 images of one
     size, a finite box, positive ``fx``, ``baseline_m`` and ``range_hint_m``.
     """
@@ -236,8 +240,8 @@ def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float
     x0, _, x1, _ = box_pixels(box, w, left.shape[0])
     d0 = fx * baseline_m / range_hint_m
     margin = max(4, int(0.1 * (x1 - x0)))
-    lo_r = max(int(math.floor(x0 - d0 * (1 + tolerance))) - margin, 0)
-    hi_r = min(int(math.ceil(x1 - d0 * (1 - tolerance))) + margin, w)
+    lo_r = max(int(math.floor(x0 - d0 * (1 + tolerance) + doffs_px)) - margin, 0)  # right-image columns
+    hi_r = min(int(math.ceil(x1 - d0 * (1 - tolerance) + doffs_px)) + margin, w)
     if hi_r - lo_r < 3:
         return None
     img_r = right[ys].astype(np.float64)
@@ -253,6 +257,7 @@ def fit_legs(left: np.ndarray, right: np.ndarray, box: tuple[float, float, float
     clear_after = np.concatenate([gap >= clear, [True]])
     ra = np.where((s1 > 0) & clear_before, _area_edges(img_r, rows[rr], s1 + lo_r, t, True), np.nan)
     rb = np.where((e1 < hi_r - lo_r) & clear_after, _area_edges(img_r, rows[rr], e1 + lo_r, t, False), np.nan)
+    ra, rb = ra - doffs_px, rb - doffs_px  # into the left camera's principal point
 
     def paired(left_edges: np.ndarray, cands: np.ndarray) -> np.ndarray:
         """(rows, leg) the one right edge near each left edge minus d0, NaN where none or two."""

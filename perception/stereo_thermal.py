@@ -146,14 +146,18 @@ class StereoResult:
         return "features" if self.legs is None else "legs"
 
 
-def depth_from_disparity(d_px, f_px: float, baseline_m: float) -> np.ndarray:
-    """TMF eq. (3) with the erratum: Z = f B / d; d <= 0 (or NaN) gives NaN. Vectorised over ``d_px``."""
-    f, b = float(f_px), float(baseline_m)
+def depth_from_disparity(d_px, f_px: float, baseline_m: float, doffs_px: float = 0.0) -> np.ndarray:
+    """TMF eq. (3) with the erratum and the rectified principal points' offset: Z = f B / (d + doffs), with
+    ``doffs = cx_right - cx_left`` (0 for two cameras with one principal point, as the simulator's; Middlebury's
+    ``doffs``, where leaving it out is 67-73 % off). d + doffs <= 0 (or NaN) gives NaN. Vectorised over ``d_px``."""
+    f, b, off = float(f_px), float(baseline_m), float(doffs_px)
     if not (math.isfinite(f) and f > 0):
         raise ValueError(f"f_px must be a positive finite number, got {f_px!r}")
     if not (math.isfinite(b) and b > 0):
         raise ValueError(f"baseline_m must be a positive finite number, got {baseline_m!r}")
-    d = np.asarray(d_px, dtype=np.float64)
+    if not math.isfinite(off):
+        raise ValueError(f"doffs_px must be a finite number, got {doffs_px!r}")
+    d = np.asarray(d_px, dtype=np.float64) + off
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(d > 0, f * b / np.where(d > 0, d, 1.0), np.nan)
 
@@ -249,13 +253,15 @@ def _warm_mask(left: np.ndarray, x0: int, y0: int, x1: int, y1: int, cfg: Stereo
 
 
 def locate_person(left, right, box: Box, info_left: CameraInfo, baseline_m: float,
-                  config: StereoConfig | None = None) -> StereoResult:
+                  config: StereoConfig | None = None, doffs_px: float = 0.0) -> StereoResult:
     """Range and 3-D position of the person inside ``box`` (x, y, w, h, left-image pixels) of a rectified pair.
 
     ``left``/``right``: grey uint8 images of the same size as ``info_left``; the right camera sits
-    ``baseline_m`` to the right of the left one. Wrong types, shapes or calibration raise TypeError or
-    ValueError; a box off the image, too few features or too few consistent matches (the person hidden
-    from one camera) give ``valid=False`` with the reason.
+    ``baseline_m`` to the right of the left one, its principal point ``doffs_px`` to the right of the left
+    camera's (``cx_right - cx_left``; depth is f B / (d + doffs)). Wrong types, shapes or calibration raise
+    TypeError or ValueError; a box off the image, too few features or too few consistent matches (the person
+    hidden from one camera) give ``valid=False`` with the reason. ``disparities`` are the images' own,
+    ``x_left - x_right``.
     """
     cfg = StereoConfig() if config is None else config
     if not isinstance(cfg, StereoConfig):
@@ -269,6 +275,8 @@ def locate_person(left, right, box: Box, info_left: CameraInfo, baseline_m: floa
     if isinstance(baseline_m, bool) or not isinstance(baseline_m, Real) or not (
             math.isfinite(baseline_m) and baseline_m > 0):
         raise ValueError(f"baseline_m must be a positive finite number, got {baseline_m!r}")
+    if isinstance(doffs_px, bool) or not isinstance(doffs_px, Real) or not math.isfinite(doffs_px):
+        raise ValueError(f"doffs_px must be a finite number, got {doffs_px!r}")
     left = _check_image(left, "left")
     right = _check_image(right, "right")
     if left.shape != right.shape:
@@ -293,7 +301,8 @@ def locate_person(left, right, box: Box, info_left: CameraInfo, baseline_m: floa
 
     r = cfg.lk_window // 2
     v = int(math.ceil(cfg.max_vertical_px))
-    lo, hi = int(math.floor(cfg.min_disparity_px)), int(math.ceil(cfg.max_disparity_px))
+    # the config's disparity bounds are f B / Z: the images' own disparities are those less doffs
+    lo, hi = int(math.floor(cfg.min_disparity_px - doffs_px)), int(math.ceil(cfg.max_disparity_px - doffs_px))
     pl, pr = [], []
     for xf, yf in pts:
         xi, yi = int(round(xf)), int(round(yf))
@@ -309,24 +318,24 @@ def locate_person(left, right, box: Box, info_left: CameraInfo, baseline_m: floa
     pl_a = np.array(pl, dtype=np.float64).reshape(-1, 2)
     pr_a = np.array(pr, dtype=np.float64).reshape(-1, 2)
     d = pl_a[:, 0] - pr_a[:, 0]
-    keep = ((d >= cfg.min_disparity_px) & (d <= cfg.max_disparity_px)
+    keep = ((d + doffs_px >= cfg.min_disparity_px) & (d + doffs_px <= cfg.max_disparity_px)
             & (np.abs(pl_a[:, 1] - pr_a[:, 1]) <= cfg.max_vertical_px))
     pl_a, pr_a, d = pl_a[keep], pr_a[keep], d[keep]
     n_matched = len(d)
     common = dict(n_matched=n_matched, disparities=d, points_left=pl_a, points_right=pr_a)
     box_t = (bx, by, bw, bh)
     if n_matched < cfg.min_matches:
-        return _legs_only(left, right, box_t, info_left, baseline_m, d, cfg, n_features,
+        return _legs_only(left, right, box_t, info_left, baseline_m, doffs_px, d, cfg, n_features,
                           f"{n_matched} matched features, fewer than min_matches={cfg.min_matches}",
                           inliers=np.ones(n_matched, bool), n_inliers=n_matched, **common)
 
-    z = depth_from_disparity(d, info_left.fx, baseline_m)
+    z = depth_from_disparity(d, info_left.fx, baseline_m, doffs_px)
     med = float(np.median(z))
     mad = max(float(np.median(np.abs(z - med))), cfg.mad_floor * med)
     inl = np.abs(z - med) <= cfg.mad_k * MAD_TO_SIGMA * mad
     n_inl = int(inl.sum())
     if n_inl < cfg.min_matches:
-        return _legs_only(left, right, box_t, info_left, baseline_m, d[inl], cfg, n_features,
+        return _legs_only(left, right, box_t, info_left, baseline_m, doffs_px, d[inl], cfg, n_features,
                           f"{n_inl} consistent depths, fewer than min_matches={cfg.min_matches}",
                           inliers=inl, n_inliers=n_inl, **common)
     zi = z[inl]
@@ -335,7 +344,7 @@ def locate_person(left, right, box: Box, info_left: CameraInfo, baseline_m: floa
     u, vv = np.median(pl_a[inl], axis=0)
     p_cam = np.array([(u - info_left.cx) * depth / info_left.fx, (vv - info_left.cy) * depth / info_left.fy, depth])
     p_features = p_cam
-    legs = _legs(left, right, box_t, info_left, baseline_m, depth, cfg) if cfg.centre == "legs" else None
+    legs = _legs(left, right, box_t, info_left, baseline_m, doffs_px, depth, cfg) if cfg.centre == "legs" else None
     if legs is not None:
         p_cam, depth = _legs_point(legs, info_left), float(legs.centre_xz[1])
     r_body, t_body = _body_transform(info_left)
@@ -354,16 +363,17 @@ def _body_transform(info_left: CameraInfo) -> tuple[np.ndarray, np.ndarray]:
     return mount_rotation(info_left.model, info_left.yaw_rad), np.asarray(info_left.mount_m, float)
 
 
-def _legs_only(left, right, box, info_left: CameraInfo, baseline_m: float, hint_disparities: np.ndarray,
-               cfg: StereoConfig, n_features: int, reason: str, **common) -> StereoResult:
+def _legs_only(left, right, box, info_left: CameraInfo, baseline_m: float, doffs_px: float,
+               hint_disparities: np.ndarray, cfg: StereoConfig, n_features: int, reason: str,
+               **common) -> StereoResult:
     """Too few features for the paper's median, but with ``centre="legs"`` their disparities still hint the range
     the legs' fit pairs its edges at (the features sit on the legs' edges at close range, where a person turned
     away shows four corners or fewer): the legs' midpoint when they are found, else invalid with ``reason``."""
-    d = hint_disparities[np.isfinite(hint_disparities) & (hint_disparities > 0)]
+    d = hint_disparities[np.isfinite(hint_disparities) & (hint_disparities + doffs_px > 0)]
     if cfg.centre != "legs" or len(d) == 0:
         return _result(n_features, reason, **common)
-    hint = float(np.median(depth_from_disparity(d, info_left.fx, baseline_m)))
-    legs = _legs(left, right, box, info_left, baseline_m, hint, cfg)
+    hint = float(np.median(depth_from_disparity(d, info_left.fx, baseline_m, doffs_px)))
+    legs = _legs(left, right, box, info_left, baseline_m, doffs_px, hint, cfg)
     if legs is None:
         return _result(n_features, reason + "; the legs were not found either", **common)
     p_cam = _legs_point(legs, info_left)
@@ -373,11 +383,11 @@ def _legs_only(left, right, box, info_left: CameraInfo, baseline_m: float, hint_
                         **common)
 
 
-def _legs(left, right, box, info_left: CameraInfo, baseline_m: float, depth_hint: float,
+def _legs(left, right, box, info_left: CameraInfo, baseline_m: float, doffs_px: float, depth_hint: float,
           cfg: StereoConfig) -> LegsFit | None:
     """The legs' fit when it is plausible (each radius and the axes' spacing within the config's bounds)."""
     fit = fit_legs(left, right, box, info_left.fx, info_left.cx, baseline_m, depth_hint, min_rows=cfg.legs_min_rows,
-                   tolerance=cfg.legs_tolerance, one_range=cfg.legs_one_range)
+                   tolerance=cfg.legs_tolerance, one_range=cfg.legs_one_range, doffs_px=doffs_px)
     if fit is None:
         return None
     spacing = float(np.linalg.norm(fit.axes_xz[0] - fit.axes_xz[1]))

@@ -1,8 +1,10 @@
 """Range from a thermal stereo pair (TMF eq. 3): minimum-eigenvalue features matched left to right.
 
-The tracking camera is the pair's left camera; the right camera's image is ``frame.images[right_camera]``
-and the baseline comes from the two mounts. The stereo range then goes through the same pixel-to-world
-projection as a depth image's (Luo eq. 3-5), with the stereo spread as the range's uncertainty.
+The tracking camera is the pair's left camera; the right camera's image is ``frame.images[right_camera]``,
+the baseline comes from the two mounts and the principal points' offset (``doffs = right.cx - left.cx``, 0 in
+the simulator) from the two cameras' calibration: Z = f B / (d + doffs). The stereo range then goes through
+the same pixel-to-world projection as a depth image's (Luo eq. 3-5), with the stereo spread as the range's
+uncertainty.
 """
 
 from __future__ import annotations
@@ -36,12 +38,19 @@ class ThermalStereoRanging:
         self.cameras = cameras or {}
         self.config = StereoConfig(centre=stereo_centre)  # "legs": the legs' midpoint (perception.stereo_legs)
 
-    def _baseline(self, left: CameraInfo) -> float:
+    def _right_info(self) -> CameraInfo:
         right = self.cameras.get(self.right_camera)
         if right is None:
             raise RangingError(f"thermal_stereo: no calibration for the right camera {self.right_camera!r} "
                                f"(cameras: {', '.join(sorted(self.cameras)) or 'none'})")
-        return float(np.linalg.norm(np.subtract(left.mount_m, right.mount_m)))
+        return right
+
+    def _baseline(self, left: CameraInfo) -> float:
+        return float(np.linalg.norm(np.subtract(left.mount_m, self._right_info().mount_m)))
+
+    def _doffs(self, left: CameraInfo) -> float:
+        """The rectified pair's principal-point offset, ``cx_right - cx_left`` (pixels)."""
+        return float(self._right_info().cx - left.cx)
 
     def measure(self, frame: FrameBundle, box: Box, camera: CameraInfo, robot_pose: np.ndarray,
                 robot_cov: np.ndarray | None, surface_offset_m: float) -> RangeMeasurement:
@@ -50,7 +59,7 @@ class ThermalStereoRanging:
         if left is None or right is None:
             return RangeMeasurement(None, None, ray)
         b = self._baseline(camera)
-        res = locate_person(_grey(left), _grey(right), box, camera, b, self.config)
+        res = locate_person(_grey(left), _grey(right), box, camera, b, self.config, self._doffs(camera))
         if not res.valid:
             return RangeMeasurement(None, None, ray)
         z = float(res.depth_m)
