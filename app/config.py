@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -91,6 +92,20 @@ class WatchdogConfig:
 
 
 @dataclass(frozen=True)
+class DriveConfig:
+    """The drive's limits, enforced by app.safety.SafetyLayer between the tree and the sink (a rig's [drive]).
+
+    The defaults sit above anything the tree asks for (follow.max_speed_mps 0.45, max_yaw_rate_rps 1.2, a full
+    reversal in one tick at 15 Hz), so in simulation the layer changes no command."""
+
+    max_linear_mps: float = 0.6  # on |(vx, vy)|
+    max_angular_rps: float = 1.5
+    max_accel_mps2: float = 20.0  # per linear axis, on the mission clock; braking to zero is never limited
+    max_angular_accel_rps2: float = 60.0
+    deadman_s: float = 0.5  # a real-time loop that sent no command for this long (wall clock): every robot stopped
+
+
+@dataclass(frozen=True)
 class RangingConfig:
     source: str = "depth_image"  # how the target's range is measured: see perception.ranging.registry
     right_camera: str = "ir_right"  # thermal_stereo: the pair's right camera
@@ -148,6 +163,7 @@ class MissionConfig:
     target: TargetStateConfig = field(default_factory=TargetStateConfig)  # coasting and lost: perception.target_state
     recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
+    drive: DriveConfig = field(default_factory=DriveConfig)
     ranging: RangingConfig = field(default_factory=RangingConfig)
     fleet: FleetConfig = field(default_factory=FleetConfig)
     map: MapConfig = field(default_factory=MapConfig)
@@ -200,6 +216,9 @@ def _build(cls: type, raw: dict[str, Any], path: str, out: list[str]) -> Any:
             continue
         if not _type_ok(value, f.type):
             out.append(f"{where}: expected {f.type}, got {type(value).__name__} ({value!r})")
+            continue
+        if isinstance(value, float) and not math.isfinite(value):  # NaN passes every comparison: refuse it here
+            out.append(f"{where}: must be a finite number (got {value})")
             continue
         if isinstance(value, int | float) and not isinstance(value, bool) and value < 0:
             out.append(f"{where}: must not be negative (got {value})")
@@ -289,6 +308,10 @@ def _check(cfg: MissionConfig, where: str, problems: list[str]) -> None:
         if m.enabled and not (0 < m.resolution_m < m.size_m and (m.size_m / m.resolution_m) ** 2 <= 16e6):
             found.append(f"map: resolution_m ({m.resolution_m}) and size_m ({m.size_m}) must give 1 to 16 million "
                          "cells")
+        d = cfg.drive
+        for key in ("max_linear_mps", "max_angular_rps", "max_accel_mps2", "max_angular_accel_rps2", "deadman_s"):
+            if getattr(d, key) <= 0:
+                found.append(f"drive.{key}: must be > 0 (got {getattr(d, key)})")
         if cfg.fleet.lease_s <= 0 or cfg.fleet.max_age_s <= 0:
             found.append("fleet.lease_s and fleet.max_age_s must be > 0")
     problems.extend(f"{where}{p}" for p in found)

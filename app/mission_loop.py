@@ -8,9 +8,12 @@ command sink and a clock. The simulator and fixture replay are two implementatio
 
 from __future__ import annotations
 
+import contextlib
 import json
+import signal
+import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -21,6 +24,7 @@ from app.config import ConfigError, MissionConfig
 from app.robot_io import Clock, CommandSink, FlatOutClock, FrameSource, SourceInfo
 from app.robot_runner import RobotRun, attach_fleet, build_context, calibrated_cameras, make_robot_run, tick_robot
 from app.run_metrics import summarise, truth_fields
+from app.safety import SafetyLayer
 from app.transport.inprocess import InProcessBus, InProcessTransport
 from perception.frames import CameraInfo, FrameBundle
 
@@ -82,56 +86,99 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
         obs.start(info.world, runs, cameras)
     lines: list[dict[str, Any]] = []
     loop_ms: list[float] = []
+    send_t = [mission_t[0]]
+    # the deadman watches the wall clock: armed only when the loop paces itself on it (flat-out simulation waits
+    # for each tick, so a slow tick moves no robot, and a stop there would change the simulated run)
+    safety = SafetyLayer(sink, config.drive, lambda: send_t[0], first_dt_s=1.0 / config.rate_hz,
+                         deadman_s=None if isinstance(clock, FlatOutClock) else config.drive.deadman_s)
     trace_f = trace.open("w") if trace else None
     start = time.perf_counter()
     bar = tqdm(total=n, desc=f"mission {info.name}", unit="tick", disable=not progress)
-    try:
-        k = 0
-        while bundles is not None and (n is None or k < n):
-            if k > 0:
-                bundles = source.read()
-                if bundles is None:
-                    break
-            lines_by_robot: dict[str, dict[str, Any]] = {}
-            t0 = time.perf_counter()
-            for name, run in runs.items():
-                b = bundles.get(name)
-                if b is None:
-                    continue
-                mission_t[0] = b.t
-                if before_tick:
-                    before_tick(name, b)
-                line = tick_robot(run, b)
-                truth_fields(line, b, run.ctx.config.camera)
-                lines_by_robot[name] = line
-            loop_ms.append(1000.0 * (time.perf_counter() - t0))
-            for name, line in lines_by_robot.items():
-                sink.send(name, tuple(line["cmd"]))
-                lines.append(line)
-                if trace_f:
-                    trace_f.write(json.dumps(line) + "\n")
-            if on_tick:
-                on_tick(lines_by_robot, bundles)
-            for obs in observers:
-                obs.tick(lines_by_robot, bundles, runs)
-            bar.update(1)
-            k += 1
-            clock.wait()
-    finally:
-        bar.close()
-        if trace_f:
-            trace_f.close()
-        for name in runs:
-            sink.stop(name)
-        for t in transports:
-            t.close()
-    out = _report(info, config, runs, lines, loop_ms, time.perf_counter() - start, clock.overruns)
-    for obs in observers:
-        obs.close(out)
-    if report:
-        report.parent.mkdir(parents=True, exist_ok=True)
-        report.write_text(json.dumps(out, indent=2) + "\n")
+    ended, pending = "completed", None
+    with _sigterm_stops_the_loop():
+        try:
+            k = 0
+            while bundles is not None and (n is None or k < n):
+                if k > 0:
+                    bundles = source.read()
+                    if bundles is None:
+                        break
+                lines_by_robot: dict[str, dict[str, Any]] = {}
+                t0 = time.perf_counter()
+                for name, run in runs.items():
+                    b = bundles.get(name)
+                    if b is None:
+                        continue
+                    mission_t[0] = b.t
+                    if before_tick:
+                        before_tick(name, b)
+                    line = tick_robot(run, b)
+                    truth_fields(line, b, run.ctx.config.camera)
+                    lines_by_robot[name] = line
+                loop_ms.append(1000.0 * (time.perf_counter() - t0))
+                for name, line in lines_by_robot.items():
+                    send_t[0] = line["t"]
+                    safety.send(name, tuple(line["cmd"]))
+                    lines.append(line)
+                    if trace_f:
+                        trace_f.write(json.dumps(line) + "\n")
+                if on_tick:
+                    on_tick(lines_by_robot, bundles)
+                for obs in observers:
+                    obs.tick(lines_by_robot, bundles, runs)
+                bar.update(1)
+                k += 1
+                clock.wait()
+        except KeyboardInterrupt as exc:
+            ended, pending = "interrupted", exc
+        except Terminated as exc:
+            ended, pending = "terminated", exc
+        except Exception as exc:
+            ended, pending = f"error: {type(exc).__name__}: {exc}", exc
+        finally:
+            safety.close(list(runs))  # every robot zeroed first, whatever happened
+            bar.close()
+            if trace_f:
+                trace_f.close()
+            for t in transports:
+                t.close()
+        out = _report(info, config, runs, lines, loop_ms, time.perf_counter() - start, clock.overruns)
+        out["ended"], out["safety"] = ended, safety.counts()
+        for obs in observers:
+            obs.close(out)
+        if report:
+            report.parent.mkdir(parents=True, exist_ok=True)
+            report.write_text(json.dumps(out, indent=2) + "\n")
+    if pending is not None:
+        raise pending
     return out
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived during ``run_robots``: the loop stops as on Ctrl-C (robots zeroed, trace and report written),
+    then this is raised again for the caller (the CLI exits with status 143, 128 + SIGTERM)."""
+
+
+@contextlib.contextmanager
+def _sigterm_stops_the_loop() -> Iterator[None]:
+    """Turn SIGTERM into :class:`Terminated` while the loop runs (main thread only: Python delivers signals
+    there), once: a second SIGTERM during the clean-up and the report is ignored. The previous handler is
+    restored after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    fired = [False]
+
+    def handler(signum: int, frame: Any) -> None:
+        if not fired[0]:
+            fired[0] = True
+            raise Terminated()
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _build_runs(info: SourceInfo, config: MissionConfig, chosen: list[str], mission_t: list[float],
