@@ -1,0 +1,361 @@
+"""A rig file: one real robot's cameras, drive limits and mission settings, checked before anything runs.
+
+::
+
+    name = "webcam"          # the run's and the robot's name
+    rate_hz = 15             # tick rate; also the time step of sources without their own clock
+    [[cameras]]
+    name = "left"            # the tracking camera by default (mission.camera)
+    kind = "video"           # see app.sources.registry: video | images | stereo_sbs | thermal_y16
+    source = 0               # a file, a glob or folder (images), a device index or /dev/video* path
+    hfov_deg = 70            # pinhole, principal point at the centre; or calibration = "FILE" (calibrate's)
+    [drive]
+    sink = "null"            # null (commands computed, nothing moves); ros2 comes later
+    max_linear_mps = 0.4
+    max_angular_rps = 1.0
+    max_accel_mps2 = 0.5
+    [mission]                # as in a scenario (app.config); the target class from [mission.detector]
+
+Relative paths (sources, calibration files) are relative to the rig file's folder. Every problem is
+reported at once, one line naming the key, as :class:`RigError`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import inspect
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from app.config import ConfigError, MissionConfig, _merge, mission_config
+from app.sources.base import is_device
+from app.sources.images import image_files
+from app.sources.registry import SOURCES, source_options
+
+TOP_KEYS = ("name", "rate_hz", "cameras", "drive", "mission")
+CAMERA_KEYS = ("name", "kind", "source", "hfov_deg", "calibration", "mount_m", "yaw_deg", "width", "height",
+               "read_timeout_s", "max_failures")
+DRIVE_KEYS = ("sink", "max_linear_mps", "max_angular_rps", "max_accel_mps2")
+SINKS = {"null": "", "ros2": "not available yet (it comes with the ROS 2 bridge)"}
+# A camera-only rig has no marker fixes, so its pose is its own commands integrated (the odometry frame);
+# the localiser's watchdog would call that pose stale within seconds and stop the robot for good. The
+# mission follows the target relative to the robot, which dead reckoning serves, so the rig waives it.
+RIG_LOCALISATION_TIMEOUT_S = 1e9
+
+
+class RigError(ConfigError):
+    """A rig file that cannot run: ``problems`` are ``key: problem`` lines; ``source`` the file."""
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    name: str
+    kind: str
+    source: str | int
+    hfov_deg: float | None = None
+    calibration: str = ""  # resolved path, or ""
+    mount_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    yaw_deg: float = 0.0
+    width: int | None = None  # None: from the first frame (or the calibration)
+    height: int | None = None
+    read_timeout_s: float = 1.0  # a read that takes longer is a skipped frame
+    max_failures: int = 10  # this many failed reads in a row end the run
+    options: dict[str, Any] = field(default_factory=dict)  # the kind's own keys (app.sources)
+
+
+@dataclass(frozen=True)
+class DriveSpec:
+    sink: str
+    max_linear_mps: float
+    max_angular_rps: float
+    max_accel_mps2: float
+
+
+@dataclass(frozen=True)
+class Rig:
+    name: str
+    rate_hz: float
+    cameras: tuple[CameraSpec, ...]
+    drive: DriveSpec
+    mission: MissionConfig
+    path: str = ""
+
+    @property
+    def robot(self) -> str:
+        return self.name
+
+
+def _unknown(where: str, key: str, known: tuple[str, ...] | list[str]) -> str:
+    close = difflib.get_close_matches(key, list(known), n=1)
+    hint = f" (did you mean '{close[0]}'?)" if close else f" (known: {', '.join(known)})"
+    return f"{where}{key}: unknown key{hint}"
+
+
+def _number(raw: dict[str, Any], key: str, where: str, problems: list[str], *, positive: bool = True,
+            integer: bool = False, required: bool = False, default: Any = None,
+            signed: bool = False) -> Any:
+    """A finite number (NaN, inf and booleans refused), > 0 if ``positive``, >= 0 unless ``signed``."""
+    if key not in raw:
+        if required:
+            problems.append(f"{where}{key}: missing")
+        return default
+    v = raw[key]
+    kind = "an integer" if integer else "a number"
+    if isinstance(v, bool) or not isinstance(v, int if integer else int | float):
+        problems.append(f"{where}{key}: expected {kind}, got {type(v).__name__} ({v!r})")
+        return default
+    if not math.isfinite(v):
+        problems.append(f"{where}{key}: must be finite (got {v})")
+        return default
+    if not signed and (v <= 0 if positive else v < 0):
+        problems.append(f"{where}{key}: must be {'> 0' if positive else 'at least 0'} (got {v})")
+        return default
+    return v
+
+
+def _resolve(base: Path, p: str) -> str:
+    q = Path(p).expanduser()
+    return str(q if q.is_absolute() else base / q)
+
+
+def _camera(raw: Any, i: int, base: Path, problems: list[str]) -> CameraSpec | None:
+    where = f"cameras[{i}]."
+    if not isinstance(raw, dict):
+        problems.append(f"cameras[{i}]: expected a [[cameras]] table, got {type(raw).__name__}")
+        return None
+    own: list[str] = []
+    name = raw.get("name")
+    if not isinstance(name, str) or not name:
+        own.append(f"{where}name: {'missing' if name is None else 'expected a non-empty string'}")
+    where = f"cameras.{name}." if isinstance(name, str) and name else where
+    kind = raw.get("kind")
+    options: dict[str, Any] = {}
+    if kind is None:
+        own.append(f"{where}kind: missing (known: {', '.join(SOURCES)})")
+    elif kind not in SOURCES:
+        close = difflib.get_close_matches(str(kind), list(SOURCES), n=1)
+        hint = f"did you mean '{close[0]}'?" if close else f"known: {', '.join(SOURCES)}"
+        own.append(f"{where}kind: unknown camera kind {kind!r} ({hint})")
+    else:
+        options = source_options(kind)
+    for key in raw:
+        if key not in CAMERA_KEYS and key not in options:
+            own.append(_unknown(where, key, list(CAMERA_KEYS) + list(options)))
+    own_opts = _options(raw, options, where, own)
+    source = raw.get("source")
+    if source is None:
+        own.append(f"{where}source: missing")
+    elif isinstance(source, bool) or not isinstance(source, str | int) or (isinstance(source, int) and source < 0):
+        own.append(f"{where}source: expected a path, a glob or a device index, got {source!r}")
+    elif not is_device(source) and "://" not in str(source):
+        source = _resolve(base, source)
+        exists = bool(image_files(source)) if kind in ("images", "stereo_sbs") else Path(source).is_file()
+        if not exists and not (kind == "stereo_sbs" and Path(source).is_file()):
+            own.append(f"{where}source: nothing at {source}")
+    hfov = _number(raw, "hfov_deg", where, own)
+    if hfov is not None and not hfov < 180:
+        own.append(f"{where}hfov_deg: must be below 180 (got {hfov})")
+        hfov = None
+    cal = raw.get("calibration", "")
+    if not isinstance(cal, str):
+        own.append(f"{where}calibration: expected a file name, got {type(cal).__name__}")
+        cal = ""
+    if "hfov_deg" in raw and cal:
+        own.append(f"{where}: give hfov_deg or calibration, not both")
+    elif "hfov_deg" not in raw and not cal:
+        own.append(f"{where}hfov_deg: missing (or give calibration = FILE)")
+    if cal:
+        cal = _resolve(base, cal)
+        own.extend(f"{where}calibration: {p}" for p in _calibration_problems(cal, kind))
+    mount = raw.get("mount_m", [0.0, 0.0, 0.0])
+    if not (isinstance(mount, list) and len(mount) == 3
+            and all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in mount)):
+        own.append(f"{where}mount_m: expected [x, y, z], three finite numbers in metres, got {mount!r}")
+        mount = [0.0, 0.0, 0.0]
+    yaw = _number(raw, "yaw_deg", where, own, signed=True, default=0.0)
+    width = _number(raw, "width", where, own, integer=True)
+    height = _number(raw, "height", where, own, integer=True)
+    timeout = _number(raw, "read_timeout_s", where, own, default=1.0)
+    failures = _number(raw, "max_failures", where, own, integer=True, default=10)
+    problems.extend(own)
+    if own:
+        return None
+    return CameraSpec(name, kind, source, hfov, cal, tuple(float(v) for v in mount), float(yaw), width, height,
+                      float(timeout), int(failures), own_opts)
+
+
+def _options(raw: dict[str, Any], options: dict[str, Any], where: str, problems: list[str]) -> dict[str, Any]:
+    """The kind's own keys, typed by their defaults (tuples: lists of that many values)."""
+    out: dict[str, Any] = {}
+    for key, default in options.items():
+        if key not in raw:
+            continue
+        v = raw[key]
+        if isinstance(default, bool):
+            ok = isinstance(v, bool)
+        elif isinstance(default, int | float) and default is not inspect.Parameter.empty:
+            ok = _number(raw, key, where, problems) is not None
+            if not ok:
+                continue
+        elif isinstance(default, tuple):
+            ok = isinstance(v, list) and all(not isinstance(x, bool) and (
+                isinstance(x, str) or (isinstance(x, int | float) and math.isfinite(x))) for x in v)
+            v = tuple(v) if ok else v
+        else:
+            ok = True
+        if not ok:
+            problems.append(f"{where}{key}: expected {type(default).__name__} like {default!r}, got {v!r}")
+        else:
+            out[key] = v
+    return out
+
+
+def _calibration_problems(path: str, kind: Any) -> list[str]:
+    from perception.calibration import CalibrationError
+    from perception.calibration.calibration_file import load_calibration
+
+    try:
+        cal = load_calibration(path)
+        if kind == "stereo_sbs" and cal.stereo is None:
+            return [f"{path} is not a stereo calibration (a stereo_sbs camera needs left and right)"]
+        if kind != "stereo_sbs" and len(cal.cameras) != 1:
+            return [f"{path} has cameras {sorted(cal.cameras)}; a {kind} camera needs one"]
+    except (CalibrationError, OSError) as exc:
+        return [str(exc)]
+    return []
+
+
+def _drive(raw: Any, problems: list[str]) -> DriveSpec | None:
+    if raw is None:
+        problems.append("drive: missing ([drive] with sink, max_linear_mps, max_angular_rps, max_accel_mps2)")
+        return None
+    if not isinstance(raw, dict):
+        problems.append(f"drive: expected a table, got {type(raw).__name__}")
+        return None
+    own: list[str] = []
+    for key in raw:
+        if key not in DRIVE_KEYS:
+            own.append(_unknown("drive.", key, DRIVE_KEYS))
+    sink = raw.get("sink", "null")
+    if sink not in SINKS:
+        own.append(f"drive.sink: unknown sink {sink!r} (known: {', '.join(SINKS)})")
+    elif SINKS[sink]:
+        own.append(f"drive.sink: {sink}: {SINKS[sink]}")
+    limits = [_number(raw, k, "drive.", own, required=True) for k in DRIVE_KEYS[1:]]
+    problems.extend(own)
+    return None if own else DriveSpec(sink, *(float(v) for v in limits))
+
+
+def _mission(raw: Any, rig_name: str, rate_hz: float | None, cameras: list[CameraSpec], drive: DriveSpec | None,
+             source: str, problems: list[str]) -> MissionConfig | None:
+    """The scenario-style [mission] over the rig's defaults: the first camera tracks, the rig's rate, a person
+    as the target, no localisation watchdog (see RIG_LOCALISATION_TIMEOUT_S)."""
+    if raw is not None and not isinstance(raw, dict):
+        problems.append(f"mission: expected a table, got {type(raw).__name__}")
+        return None
+    problems.extend(f"mission.{k}: must be finite (got {v})" for k, v in _non_finite(raw or {}))
+    defaults: dict[str, Any] = {"watchdog": {"localisation_timeout_s": RIG_LOCALISATION_TIMEOUT_S},
+                                "detector": {"target_class": "person"}}
+    if rate_hz is not None:
+        defaults["rate_hz"] = rate_hz
+    if cameras:
+        defaults["camera"] = image_names(cameras[0])[0]
+    try:
+        cfg = mission_config(_merge(defaults, raw or {}), source)
+    except ConfigError as exc:
+        problems.extend(f"mission.{p}" for p in exc.problems)
+        return None
+    names = [n for c in cameras for n in image_names(c)]
+    if cameras and cfg.camera not in names:
+        problems.append(f"mission.camera: the rig has no camera {cfg.camera!r} (has: {', '.join(names)})")
+    if drive is None:
+        return cfg
+    f, r, a = cfg.follow, cfg.recovery, cfg.avoid
+    # the tree's own speeds within the drive's limits, so what it asks for is what the robot can do
+    return dataclasses.replace(
+        cfg, follow=dataclasses.replace(f, max_speed_mps=min(f.max_speed_mps, drive.max_linear_mps),
+                                        max_yaw_rate_rps=min(f.max_yaw_rate_rps, drive.max_angular_rps)),
+        recovery=dataclasses.replace(r, search_yaw_rate_rps=min(r.search_yaw_rate_rps, drive.max_angular_rps)),
+        avoid=dataclasses.replace(a, back_off_speed_mps=min(a.back_off_speed_mps, drive.max_linear_mps)))
+
+
+def _non_finite(raw: dict[str, Any], prefix: str = "") -> list[tuple[str, float]]:
+    """NaN and inf anywhere in a table (app.config's sign check lets NaN through)."""
+    out: list[tuple[str, float]] = []
+    for k, v in raw.items():
+        if isinstance(v, dict):
+            out.extend(_non_finite(v, f"{prefix}{k}."))
+        elif isinstance(v, float) and not math.isfinite(v):
+            out.append((f"{prefix}{k}", v))
+    return out
+
+
+def image_names(camera: CameraSpec) -> tuple[str, ...]:
+    """The images a camera yields: its name, or a side-by-side pair's two."""
+    if camera.kind == "stereo_sbs":
+        names = camera.options.get("names") or (f"{camera.name}_left", f"{camera.name}_right")
+        return tuple(names)
+    return (camera.name,)
+
+
+def rig_from_dict(raw: dict[str, Any], source: str = "rig", base: Path | None = None) -> Rig:
+    """Check and build a rig from its parsed TOML; RigError with every problem otherwise."""
+    problems: list[str] = []
+    base = base or Path(".")
+    for key in raw:
+        if key not in TOP_KEYS:
+            problems.append(_unknown("", key, TOP_KEYS))
+    name = raw.get("name")
+    if not isinstance(name, str) or not name:
+        problems.append(f"name: {'missing' if name is None else 'expected a non-empty string'}")
+        name = ""
+    rate_hz = _number(raw, "rate_hz", "", problems, required=True)
+    cams_raw = raw.get("cameras")
+    cameras: list[CameraSpec] = []
+    if not isinstance(cams_raw, list) or not cams_raw:
+        problems.append("cameras: at least one [[cameras]] table is needed")
+    else:
+        for i, c in enumerate(cams_raw):
+            spec = _camera(c, i, base, problems)
+            if spec is not None:
+                cameras.append(spec)
+        seen: set[str] = set()
+        for c in cameras:
+            for n in image_names(c):
+                if n in seen:
+                    problems.append(f"cameras.{c.name}.name: {n!r} is used twice")
+                seen.add(n)
+    drive = _drive(raw.get("drive"), problems)
+    mission = _mission(raw.get("mission"), name, rate_hz, cameras, drive, source, problems)
+    if problems:
+        raise RigError(problems, source)
+    assert drive is not None and mission is not None and rate_hz is not None
+    return Rig(name, float(rate_hz), tuple(cameras), drive, mission, source)
+
+
+def load_rig(path: str | Path, mission_over: dict[str, Any] | None = None) -> Rig:
+    """Read and check a rig file (see the module docstring); ``mission_over`` (a --config file's table) goes
+    over its [mission]."""
+    p = Path(path)
+    try:
+        raw = tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise RigError(["no such file"], str(p)) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise RigError([f"not valid TOML: {exc}"], str(p)) from None
+    if mission_over:
+        raw["mission"] = _merge(raw.get("mission") or {}, mission_over)
+    return rig_from_dict(raw, str(p), p.parent)
+
+
+def rig_problems(path: str | Path) -> list[str]:
+    """``rig validate``: the file's problems, [] when it is fine."""
+    try:
+        load_rig(path)
+    except RigError as exc:
+        return list(exc.problems)
+    return []

@@ -1,0 +1,87 @@
+"""``target-tracker rig validate FILE...`` and ``target-tracker run --rig FILE``: the mission on a real rig.
+
+Kept out of ``app.cli`` so the command line imports cv2's capture code only when a rig is used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+
+def add_run_arguments(run: argparse.ArgumentParser) -> None:
+    run.add_argument("--rig", type=Path, metavar="FILE", help="run on a real rig's cameras (no SCENARIO then)")
+    run.add_argument("--dry-run", action="store_true",
+                     help="with --rig: commands are computed and logged, nothing is sent to the drive")
+
+
+def add_arguments(rig: argparse.ArgumentParser) -> None:
+    sub = rig.add_subparsers(dest="action", required=True, metavar="ACTION")
+    val = sub.add_parser("validate", help="check rig files; one line per problem, exit status 2 if any")
+    val.add_argument("files", nargs="+", type=Path, help="rig TOML files")
+
+
+def validate(files: Sequence[Path]) -> int:
+    """``FILE: key: problem`` lines, or ``FILE: ok``; 2 if any file has a problem."""
+    from app.rig import rig_problems
+
+    bad = 0
+    for f in files:
+        found = rig_problems(f)
+        bad += bool(found)
+        for line in found or ["ok"]:
+            print(f"{f}: {line}")
+    return 2 if bad else 0
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.action == "validate":
+        return validate(args.files)
+    return 1
+
+
+def run_rig(args: argparse.Namespace) -> dict[str, Any] | int:
+    """The mission on the rig's cameras with a null drive (the only one yet; ``--dry-run`` forces it).
+
+    Returns the report, or 2 after printing the problems of a rig, config or camera that cannot run.
+    """
+    from app.config import ConfigError, _read
+    from app.mission_loop import run_robots
+    from app.record_options import RecorderError, observers
+    from app.rig import load_rig
+    from app.rig_source import open_rig
+    from app.robot_io import FlatOutClock, NullSink, RealtimeClock
+    from app.sources.base import SourceError
+    from perception.detectors.base import DetectorError
+
+    if args.scenario is not None:
+        print(f"run: give a SCENARIO or --rig, not both ({args.scenario!r} and {args.rig})", file=sys.stderr)
+        return 2
+    try:
+        # a --config file goes over the rig's [mission], checked with it
+        rig = load_rig(args.rig, _read(args.config) if args.config else None)
+        source, sink = open_rig(rig, NullSink())  # drive.sink is "null" (ros2 is refused by the rig)
+        clock = RealtimeClock(rig.rate_hz) if args.realtime else FlatOutClock()
+        try:
+            out = run_robots(source, sink, rig.mission, clock=clock, max_ticks=args.max_ticks, trace=args.trace,
+                             progress=not args.quiet, observers=observers(args))
+        finally:
+            source.close()
+            sink.close()
+    except (ConfigError, SourceError, DetectorError, RecorderError) as exc:
+        for line in getattr(exc, "problems", None) or [str(exc)]:
+            print(f"{getattr(exc, 'source', 'error')}: {line}" if hasattr(exc, "problems") else line,
+                  file=sys.stderr)
+        return 2
+    out["read_failures"] = source.read_failures  # skipped frames by camera (the tree counts them too)
+    out["source_ended"] = source.ended
+    if args.report:
+        args.report.parent.mkdir(parents=True, exist_ok=True)
+        args.report.write_text(json.dumps(out, indent=2) + "\n")
+    if source.ended:
+        print(f"{rig.name}: source ended: {source.ended}", file=sys.stderr)
+    return out

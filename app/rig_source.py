@@ -1,0 +1,225 @@
+"""A rig's cameras as the mission's frame source (``app.robot_io.FrameSource``), and the odometry it lacks.
+
+A camera-only rig has no wheel encoders and no marker: the robot runs in its odometry frame, its pose
+being its own commands integrated (:class:`CommandOdometry`), which the drive side (:class:`OdometrySink`)
+feeds and the frame source reads. That pose drifts with every wheel slip and every command the drive did
+not execute as asked; the mission follows the target relative to the robot, which such a pose serves, but
+a map or a last known position is only as good as that dead reckoning.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import cv2
+import numpy as np
+
+from app.rig import CameraSpec, Rig, image_names
+from app.robot_io import STOP, Command, CommandSink, NullSink, RobotDescription, SourceInfo
+from app.sources.base import CameraSource, ReadFailed, SourceError, TimedReader
+from app.sources.registry import create_source
+from perception.cameras import PinholeCamera
+from perception.frames import CameraInfo, FrameBundle, ImuSample, Odometry
+
+
+class CommandOdometry:
+    """Dead reckoning from the commands sent: each command is taken to act until the next one."""
+
+    def __init__(self, start: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        self.x, self.y, self.theta = (float(v) for v in start)
+        self.command: Command = STOP
+        self.t: float | None = None
+
+    def set_command(self, command: Command) -> None:
+        self.command = tuple(float(v) for v in command)  # type: ignore[assignment]
+
+    def advance(self, t: float) -> Odometry:
+        """The pose at ``t``: the last command integrated since the previous call (midpoint heading)."""
+        vx, vy, wz = self.command
+        dt = 0.0 if self.t is None else max(0.0, t - self.t)
+        mid = self.theta + 0.5 * wz * dt
+        self.x += (vx * math.cos(mid) - vy * math.sin(mid)) * dt
+        self.y += (vx * math.sin(mid) + vy * math.cos(mid)) * dt
+        self.theta = math.atan2(math.sin(self.theta + wz * dt), math.cos(self.theta + wz * dt))
+        self.t = t if self.t is None else max(self.t, t)
+        return Odometry(self.x, self.y, self.theta, vx, vy, wz)
+
+
+class OdometrySink:
+    """The drive side of a camera-only rig: tells the odometry what was commanded, then the drive (null)."""
+
+    def __init__(self, odometry: CommandOdometry, inner: CommandSink | None = None) -> None:
+        self.odometry = odometry
+        self.inner: CommandSink = inner or NullSink()
+
+    def send(self, robot: str, command: Command) -> None:
+        self.odometry.set_command(command)
+        self.inner.send(robot, command)
+
+    def stop(self, robot: str) -> None:
+        self.odometry.set_command(STOP)
+        self.inner.stop(robot)
+
+    def close(self) -> None:
+        self.inner.close()
+
+
+class _Camera:
+    """One opened rig camera: its plugin behind a read deadline, its failures counted."""
+
+    def __init__(self, spec: CameraSpec, rate_hz: float) -> None:
+        self.spec = spec
+        self.plugin: CameraSource = create_source(spec.kind, camera=spec.name, source=spec.source, rate_hz=rate_hz,
+                                                  **spec.options)
+        self.read = TimedReader(self.plugin.read, spec.read_timeout_s, f"camera {spec.name!r}")
+        self.failures = 0  # all run long
+        self.in_a_row = 0
+        self.maps: tuple[np.ndarray, np.ndarray] | None = None
+
+    def close(self) -> None:
+        self.read.close()
+        self.plugin.close()
+
+
+def camera_infos(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: str
+                 ) -> tuple[dict[str, CameraInfo], tuple[np.ndarray, np.ndarray] | None]:
+    """Each image's CameraInfo (hfov pinhole or the calibration file) and, for a distorted single camera,
+    the undistortion maps (the calibration's model is that of the undistorted image)."""
+    names = image_names(spec)
+    yaw = math.radians(spec.yaw_deg)
+    for n in names:
+        h, w = images[n].shape[:2]
+        if (spec.width or w, spec.height or h) != (w, h):
+            raise SourceError(f"camera {spec.name!r}: frames are {w}x{h}, the rig says {spec.width}x{spec.height}")
+    if spec.hfov_deg is not None:
+        out = {}
+        for n in names:
+            h, w = images[n].shape[:2]
+            out[n] = PinholeCamera.from_hfov(w, h, spec.hfov_deg).info(n, spec.mount_m, yaw, modality)
+        return out, None
+    from perception.calibration import CalibrationError
+    from perception.calibration.calibration_file import load_calibration
+
+    try:
+        cal = load_calibration(spec.calibration)
+        if len(names) == 2:
+            left, right = cal.stereo_camera_infos(spec.mount_m, yaw, modality, names)  # type: ignore[arg-type]
+            infos = {names[0]: left, names[1]: right}
+            maps = None
+        else:
+            c = cal.camera()
+            infos = {names[0]: c.camera_info(spec.mount_m, yaw, modality, names[0])}
+            maps = c.undistort_maps() if c.model == "pinhole" and np.any(np.abs(c.dist) > 1e-9) else None
+    except CalibrationError as exc:
+        raise SourceError(f"camera {spec.name!r}: {exc}") from None
+    for n, info in infos.items():
+        h, w = images[n].shape[:2]
+        if (info.width, info.height) != (w, h):
+            raise SourceError(f"camera {spec.name!r}: frames are {w}x{h}, the calibration is for "
+                              f"{info.width}x{info.height}")
+    return infos, maps
+
+
+class RigSource:
+    """The rig's cameras, read once a tick, as one robot's FrameBundle.
+
+    Opening is done here, so a camera that cannot be opened fails at start-up naming itself. A read that
+    fails or passes its deadline leaves that camera's image out of the tick (the tree skips the frame and
+    counts it; its watchdog stops the robot while frames stay away); ``max_failures`` in a row end the run.
+    """
+
+    def __init__(self, rig: Rig, odometry: CommandOdometry | None = None) -> None:
+        self.rig = rig
+        self.odometry = odometry or CommandOdometry()
+        self.cameras: list[_Camera] = []
+        self.ended: str | None = None  # why the source gave up (failed reads)
+        self.finished = False  # a camera's file came to its end
+        first: dict[str, np.ndarray] = {}
+        infos: dict[str, CameraInfo] = {}
+        t0: float | None = None
+        try:
+            for spec in rig.cameras:
+                cam = _Camera(spec, rig.rate_hz)
+                self.cameras.append(cam)
+                got = self._first(cam)
+                t0 = got[0] if t0 is None else t0
+                found, cam.maps = camera_infos(spec, got[1], cam.plugin.modality)
+                infos.update(found)
+                first.update(self._undistort(cam, got[1]))
+        except BaseException:
+            self.close()
+            raise
+        self._pending: tuple[float, dict[str, np.ndarray]] | None = (t0 or 0.0, first)
+        self.tick = 0
+        self.last_t = t0 or 0.0
+        self.info = SourceInfo(name=rig.name, robots={rig.robot: RobotDescription(cameras=infos)}, n_ticks=None,
+                               target_class=rig.mission.detector.target_class or "person", has_truth=False)
+
+    @staticmethod
+    def _first(cam: _Camera) -> tuple[float | None, dict[str, np.ndarray]]:
+        """The first frame, which gives the image sizes: a camera that gives none cannot run."""
+        for _ in range(max(1, cam.spec.max_failures)):
+            try:
+                got = cam.read()
+            except ReadFailed:
+                cam.failures += 1
+                continue
+            if got is not None:
+                return got
+            break
+        raise SourceError(f"camera {cam.spec.name!r}: no frame from {cam.spec.source!r}")
+
+    @staticmethod
+    def _undistort(cam: _Camera, images: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        if cam.maps is None:
+            return images
+        return {n: cv2.remap(img, *cam.maps, cv2.INTER_LINEAR) for n, img in images.items()}
+
+    @property
+    def read_failures(self) -> dict[str, int]:
+        return {c.spec.name: c.failures for c in self.cameras}
+
+    def read(self) -> dict[str, FrameBundle] | None:
+        if self.ended or self.finished:
+            return None
+        if self._pending is not None:
+            t, images = self._pending
+            self._pending = None
+        else:
+            t, images = None, {}
+            for cam in self.cameras:
+                try:
+                    got = cam.read()
+                except ReadFailed:
+                    cam.failures += 1
+                    cam.in_a_row += 1
+                    if cam.in_a_row >= cam.spec.max_failures:
+                        self.ended = f"camera {cam.spec.name!r}: {cam.in_a_row} failed reads in a row"
+                        return None
+                    continue
+                if got is None:
+                    self.finished = True
+                    return None
+                cam.in_a_row = 0
+                t = got[0] if t is None else t
+                images.update(self._undistort(cam, got[1]))
+            t = self.last_t + 1.0 / self.rig.rate_hz if t is None else t
+        self.last_t = max(self.last_t, t)
+        odo = self.odometry.advance(t)
+        robot = self.rig.robot
+        bundle = FrameBundle(t=float(t), tick=self.tick, robot=robot, images=images, depth=None, odometry=odo,
+                             imu=ImuSample(odo.wz, 0.0, 0.0), marker=None)
+        self.tick += 1
+        return {robot: bundle}
+
+    def close(self) -> None:
+        for cam in self.cameras:
+            cam.close()
+
+
+def open_rig(rig: Rig, inner: CommandSink | None = None) -> tuple[RigSource, OdometrySink]:
+    """The rig's frame source and its drive side sharing one command odometry (``inner``: the drive, null
+    by default)."""
+    odometry = CommandOdometry()
+    return RigSource(rig, odometry), OdometrySink(odometry, inner)
