@@ -100,6 +100,9 @@ def _parser() -> argparse.ArgumentParser:
     from app.stereo_depth_command import add_arguments as add_stereo_depth_arguments
 
     add_stereo_depth_arguments(sub.add_parser("stereo-depth", help="depth map of one calibrated stereo pair (SGBM)"))
+    from app.detect_command import add_arguments as add_detect_arguments
+
+    add_detect_arguments(sub.add_parser("detect", help="run a detector alone on an image, a folder or a video"))
 
     rec = sub.add_parser("recording", help="inspect and verify recorded fixture streams")
     rec_sub = rec.add_subparsers(dest="action", required=True, metavar="ACTION")
@@ -332,6 +335,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from app.stereo_depth_command import run as run_stereo_depth
 
             return run_stereo_depth(args)
+        if args.command == "detect":
+            from app.detect_command import run as run_detect
+
+            return run_detect(args)
         if args.command == "dataset":
             return _dataset(args)
         if args.command == "detector":
@@ -345,6 +352,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BaseException as exc:  # SIGTERM during a mission: robots stopped, trace and report written
+        from app.mission_loop import Terminated
+
+        if not isinstance(exc, Terminated):
+            raise
+        print("terminated", file=sys.stderr)
+        return 143
     return 1
 
 
