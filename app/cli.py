@@ -25,7 +25,7 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
 
     run = sub.add_parser("run", help="run the mission on a scenario (simulated) or a recorded fixture stream")
-    run.add_argument("scenario", help="scenario file or shipped name, or a recording directory")
+    run.add_argument("scenario", nargs="?", help="scenario file or shipped name, or a recording directory")
     run.add_argument("--config", type=Path, metavar="FILE", help="mission config TOML (over the scenario's [mission])")
     run.add_argument("--headless", action="store_true", help="no viewer (the default: nothing is shown)")
     run.add_argument("--max-ticks", type=int, metavar="N")
@@ -39,6 +39,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--listen", action="append", metavar="ENDPOINT", help="zenoh: listen on, e.g. tcp/0.0.0.0:7447")
     run.add_argument("--peer", action="append", metavar="ENDPOINT", help="zenoh: a peer's endpoint (repeatable)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    from app.rig_command import add_arguments as add_rig_arguments
+    from app.rig_command import add_run_arguments as add_rig_run_arguments
+
+    add_rig_run_arguments(run)
+    add_rig_arguments(sub.add_parser("rig", help="check rig files (a real robot's cameras, drive and mission)"))
     from app.record_options import add_arguments as add_record_arguments
 
     add_record_arguments(run)
@@ -193,6 +198,20 @@ def _run(args: argparse.Namespace) -> int:
     from perception.detectors.base import DetectorError
     from sim_fixtures.recording import RecordingError, open_stream
 
+    if args.rig is not None or args.scenario is None:
+        from app.rig_command import run_rig
+
+        if args.rig is None:
+            print("run: give a SCENARIO (or a recording directory) or --rig FILE", file=sys.stderr)
+            return 2
+        got = run_rig(args)
+        if isinstance(got, int):
+            return got
+        _print_run(got)
+        for path in (args.trace, args.report, args.record):
+            if path:
+                print(f"  wrote {path}")
+        return 0
     source = cameras = None
     target = Path(args.scenario)
     try:
@@ -313,6 +332,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _recording(args)
         if args.command == "run":
             return _run(args)
+        if args.command == "rig":
+            from app.rig_command import run as run_rig_command
+
+            return run_rig_command(args)
         if args.command == "tree":
             return _tree(args)
         if args.command in ("replay", "plot"):
