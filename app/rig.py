@@ -264,8 +264,11 @@ def _mission(raw: Any, rig_name: str, rate_hz: float | None, cameras: list[Camer
         defaults["rate_hz"] = rate_hz
     if cameras:
         defaults["camera"] = image_names(cameras[0])[0]
+    merged = _merge(defaults, raw or {})
+    if drive is not None:  # the rig's [drive] limits are what app.safety enforces (mission.drive)
+        merged = _merge(merged, {"drive": {k: getattr(drive, k) for k in DRIVE_KEYS[1:]}})
     try:
-        cfg = mission_config(_merge(defaults, raw or {}), source)
+        cfg = mission_config(merged, source)
     except ConfigError as exc:
         problems.extend(f"mission.{p}" for p in exc.problems)
         return None

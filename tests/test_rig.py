@@ -69,6 +69,7 @@ def test_good_rig_and_its_mission_defaults(tmp_path: Path, video: Path) -> None:
     assert m.watchdog.localisation_timeout_s == RIG_LOCALISATION_TIMEOUT_S
     assert m.follow.max_speed_mps == 0.3 and m.follow.max_yaw_rate_rps == 0.8  # capped to the drive
     assert m.recovery.search_yaw_rate_rps <= 0.8
+    assert (m.drive.max_linear_mps, m.drive.max_angular_rps, m.drive.max_accel_mps2) == (0.3, 0.8, 0.5)
 
 
 @pytest.mark.parametrize("change,expected", [
@@ -179,6 +180,7 @@ def test_bikes_through_the_mission(tmp_path: Path) -> None:
     out = json.loads(report.read_text())
     assert out["ticks"] == n and out["read_failures"] == {"front": 0}
     assert not {"rmse_m", "nees", "collisions"} & set(out)
+    assert out["ended"] == "completed"
     # the robot's pose is its own commands integrated (one tick late: a command acts until the next frame)
     theta = np.cumsum(cmds[:-1, 2]) / 25.0
     assert lines[-1]["robot_pose"][2] == pytest.approx(math.atan2(math.sin(theta[-1]), math.cos(theta[-1])),
