@@ -59,7 +59,7 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
                on_tick: Callable[[dict[str, Any], Mapping[str, FrameBundle]], None] | None = None,
                before_tick: Callable[[str, FrameBundle], None] | None = None,
                observers: Sequence[MissionObserver] = (),
-               transport_factory: TransportFactory | None = None) -> dict[str, Any]:
+               transport_factory: TransportFactory | None = None, deadman: bool | None = None) -> dict[str, Any]:
     """Run every chosen robot's tree on the source's frames until it ends (or ``max_ticks``); send each
     tick's commands to the sink; write the trace (JSON lines) and the report (JSON).
 
@@ -67,6 +67,12 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
     clock)``: each robot's fleet transport; by default, with several robots and ``fleet.enabled``, they
     share an in-process bus on the mission clock. ``observers`` see every robot's run before the first
     tick, each tick's trace lines and bundles, and the final report.
+
+    Commands go through an ``app.safety.SafetyLayer`` (``config.drive``). ``deadman``: arm its stall watchdog; by
+    default when the loop is paced on the wall clock or the source is not simulated (``info.world`` None: a real
+    robot moves whether or not the loop keeps up); flat out in simulation the simulator waits for each tick, and a
+    stop there would change the simulated run. Every exit (the end, an error, Ctrl-C, SIGTERM) zeroes every robot,
+    closes the trace and writes the report with ``ended``; an interruption or an error is then raised again.
     """
     py_trees.blackboard.Blackboard.clear()
     info = source.info
@@ -87,10 +93,10 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
     lines: list[dict[str, Any]] = []
     loop_ms: list[float] = []
     send_t = [mission_t[0]]
-    # the deadman watches the wall clock: armed only when the loop paces itself on it (flat-out simulation waits
-    # for each tick, so a slow tick moves no robot, and a stop there would change the simulated run)
+    if deadman is None:
+        deadman = not isinstance(clock, FlatOutClock) or info.world is None
     safety = SafetyLayer(sink, config.drive, lambda: send_t[0], first_dt_s=1.0 / config.rate_hz,
-                         deadman_s=None if isinstance(clock, FlatOutClock) else config.drive.deadman_s)
+                         deadman_s=config.drive.deadman_s if deadman else None)
     trace_f = trace.open("w") if trace else None
     start = time.perf_counter()
     bar = tqdm(total=n, desc=f"mission {info.name}", unit="tick", disable=not progress)

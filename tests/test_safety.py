@@ -17,7 +17,7 @@ import pytest
 
 from app.config import ConfigError, DriveConfig, mission_config
 from app.mission_loop import run_robots
-from app.robot_io import STOP, RealtimeClock
+from app.robot_io import STOP, FlatOutClock, RealtimeClock
 from app.safety import SafetyLayer
 from sim_fixtures.builder import build_scenario, robot_target, tracker
 from sim_fixtures.robot_io import SimulatorIO
@@ -179,13 +179,17 @@ def test_ctrl_c_or_an_error_mid_run_leaves_a_valid_trace_and_report(tmp_path, fa
     assert sink.stopped == ["tracker"] and len(sink.sent) == 5
 
 
-def test_a_stalled_realtime_loop_trips_the_deadman(tmp_path) -> None:
+@pytest.mark.parametrize("realtime", [True, False])
+def test_a_stalled_realtime_loop_trips_the_deadman_and_flat_out_simulation_does_not(tmp_path, realtime) -> None:
     config = mission_config({"drive": {"deadman_s": 0.25}})
     call, sink = _run(tmp_path, Faulty(_scenario(), at=4, fault=lambda: time.sleep(1.0)), config,
-                      clock=RealtimeClock(30.0), max_ticks=8)
+                      clock=RealtimeClock(30.0) if realtime else FlatOutClock(), max_ticks=8)
     out = call()
-    assert out["safety"]["deadman_stops"] >= 1 and out["ended"] == "completed"
-    assert len(sink.stopped) >= 2  # the deadman's, then the end of the run's
+    assert out["ended"] == "completed"
+    if realtime:
+        assert out["safety"]["deadman_stops"] >= 1 and len(sink.stopped) >= 2  # the deadman's, then the end's
+    else:  # the simulator waits for the tick: nothing may change its run
+        assert out["safety"]["deadman_stops"] == 0 and sink.stopped == ["tracker"]
 
 
 def test_sigterm_stops_the_cli_run_cleanly(tmp_path) -> None:
