@@ -84,7 +84,8 @@ def test_a_source_without_truth_runs_the_tree_and_the_report_has_no_truth_figure
     sink = RecordingSink()
     out = run_robots(source, sink, mission_config({}), trace=tmp_path / "t.jsonl", report=tmp_path / "r.json",
                      detector_factory=lambda r: det, tracker_factory=lambda r: (lambda: trk),
-                     before_tick=lambda r, b: det.see(truth_by_tick[b.tick]))
+                     before_tick=lambda r, b: det.see(truth_by_tick[b.tick]),
+                     deadman=False)  # a stalled tick on a loaded machine must not add a stop here (test_safety's)
     lines = [json.loads(x) for x in (tmp_path / "t.jsonl").read_text().splitlines()]
     assert len(lines) == 12 and all("target_gt" not in ln for ln in lines)
     assert lines[-1]["target_status"] == "tracking" and lines[-1]["target_est"] is not None
