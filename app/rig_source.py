@@ -9,6 +9,7 @@ a map or a last known position is only as good as that dead reckoning.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 
@@ -145,6 +146,9 @@ class RigSource:
                 got = self._first(cam)
                 t0 = got[0] if t0 is None else t0
                 found, cam.maps = camera_infos(spec, got[1], cam.plugin.modality)
+                span = getattr(cam.plugin, "temp_range_c", None)  # thermal: what grey 0 and 255 stand for
+                if span is not None:
+                    found = {n: dataclasses.replace(i, temp_range_c=span) for n, i in found.items()}
                 infos.update(found)
                 first.update(self._undistort(cam, got[1]))
         except BaseException:

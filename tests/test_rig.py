@@ -185,3 +185,37 @@ def test_bikes_through_the_mission(tmp_path: Path) -> None:
     theta = np.cumsum(cmds[:-1, 2]) / 25.0
     assert lines[-1]["robot_pose"][2] == pytest.approx(math.atan2(math.sin(theta[-1]), math.cos(theta[-1])),
                                                       abs=0.05)
+
+
+def test_stereo_sbs_rig_names_both_images(tmp_path: Path) -> None:
+    frame = np.zeros((30, 80, 3), np.uint8)
+    for k in range(3):
+        cv2.imwrite(str(tmp_path / f"{k}.png"), frame)
+    raw = {"name": "zed", "rate_hz": 10, "drive": {"sink": "null", **LIMITS},
+           "cameras": [{"name": "zed", "kind": "stereo_sbs", "source": str(tmp_path / "*.png"), "hfov_deg": 90}]}
+    rig = rig_from_dict(raw)
+    assert rig.mission.camera == "zed_left"
+    src = RigSource(rig)
+    cams = src.info.robots["zed"].cameras
+    assert set(cams) == {"zed_left", "zed_right"}
+    assert (cams["zed_left"].width, cams["zed_left"].fx) == (40, pytest.approx(20.0))
+    assert len([src.read() for _ in range(3)]) == 3 and src.read() is None
+    src.close()
+    raw["cameras"][0]["names"] = ["l", "r"]
+    raw["mission"] = {"camera": "r"}
+    assert rig_from_dict(raw).mission.camera == "r"
+
+
+def test_config_file_over_the_rig_and_an_unopenable_device(tmp_path: Path, video: Path, capsys) -> None:
+    f, over = tmp_path / "r.toml", tmp_path / "over.toml"
+    f.write_text(rig_toml(str(video)))
+    over.write_text("[follow]\nstandoff_m = 2.5\n")
+    report = tmp_path / "r.json"
+    assert main(["run", "--rig", str(f), "--config", str(over), "--quiet", "--report", str(report)]) == 0
+    out = json.loads(report.read_text())
+    assert out["config"]["follow"]["standoff_m"] == 2.5 and out["config"]["drive"]["max_linear_mps"] == 0.3
+    assert out["ticks"] == 8 and out["ended"] == "completed"
+    f.write_text(rig_toml("/dev/video99"))
+    capsys.readouterr()
+    assert main(["run", "--rig", str(f), "--quiet"]) == 2
+    assert "camera 'front': cannot open '/dev/video99'" in capsys.readouterr().err
