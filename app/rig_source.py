@@ -80,7 +80,8 @@ class _Camera:
 
     def close(self) -> None:
         self.read.close()
-        self.plugin.close()
+        if not self.read.busy:  # a stuck read's thread still holds the capture: releasing it under that read
+            self.plugin.close()  # can crash the driver, so it is left to the process's exit
 
 
 def camera_infos(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: str

@@ -91,5 +91,10 @@ class TimedReader:
             raise value
         return value
 
+    @property
+    def busy(self) -> bool:
+        """A read is still running (it passed its deadline): the thread still owns the camera."""
+        return self._busy
+
     def close(self) -> None:
         self._requests.put(False)
