@@ -38,7 +38,7 @@ def test_a_blend_outside_zero_to_one_is_refused_naming_the_key(bad):
 def test_nan_from_a_toml_file_is_refused(tmp_path):
     path = tmp_path / "mission.toml"
     path.write_text("[fleet]\nblend = nan\n")
-    with pytest.raises(ConfigError, match=r"fleet\.blend: must be in \[0, 1\], not nan"):
+    with pytest.raises(ConfigError, match=r"fleet\.blend: must be a finite number \(got nan\)"):
         load_mission_config(path)
 
 

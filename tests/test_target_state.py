@@ -74,11 +74,15 @@ def test_target_section_sets_the_horizons() -> None:
     assert mission_config({"target": {"coast_s": 3.0}}).target.coast_s == 3.0  # equal to forget_s: allowed
 
 
-@pytest.mark.parametrize("target", [{"coast_s": 0.0}, {"coast_s": 3.5}, {"coast_s": 2.0, "forget_s": 1.0},
-                                    {"coast_s": math.nan}, {"coast_s": math.inf}, {"forget_s": math.nan}])
+@pytest.mark.parametrize("target", [{"coast_s": 0.0}, {"coast_s": 3.5}, {"coast_s": 2.0, "forget_s": 1.0}])
 def test_coast_s_must_be_positive_and_at_most_forget_s(target: dict) -> None:
     found = problems({"target": target})
     assert len(found) == 1 and found[0].startswith("target.coast_s (") and "target.forget_s" in found[0], found
+
+
+@pytest.mark.parametrize("key,value", [("coast_s", math.nan), ("coast_s", math.inf), ("forget_s", math.nan)])
+def test_a_non_finite_horizon_is_refused_by_name(key: str, value: float) -> None:
+    assert problems({"target": {key: value}}) == [f"target.{key}: must be a finite number (got {value})"]
 
 
 def test_a_negative_coast_s_is_refused_by_name() -> None:
