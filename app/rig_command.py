@@ -67,8 +67,10 @@ def run_rig(args: argparse.Namespace) -> dict[str, Any] | int:
         source, sink = open_rig(rig, NullSink())  # drive.sink is "null" (ros2 is refused by the rig)
         clock = RealtimeClock(rig.rate_hz) if args.realtime else FlatOutClock()
         try:
+            # the loop writes the report on every exit (Ctrl-C, SIGTERM, an error); it is rewritten below with the
+            # sources' own counts when the run ends normally
             out = run_robots(source, sink, rig.mission, clock=clock, max_ticks=args.max_ticks, trace=args.trace,
-                             progress=not args.quiet, observers=observers(args))
+                             report=args.report, progress=not args.quiet, observers=observers(args))
         finally:
             source.close()
             sink.close()

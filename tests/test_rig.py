@@ -219,3 +219,24 @@ def test_config_file_over_the_rig_and_an_unopenable_device(tmp_path: Path, video
     capsys.readouterr()
     assert main(["run", "--rig", str(f), "--quiet"]) == 2
     assert "camera 'front': cannot open '/dev/video99'" in capsys.readouterr().err
+
+
+def test_ctrl_c_during_a_rig_run_leaves_a_valid_trace_and_report(tmp_path: Path, video: Path, monkeypatch) -> None:
+    from app.rig_source import RigSource
+
+    f, trace, report = tmp_path / "r.toml", tmp_path / "t.jsonl", tmp_path / "r.json"
+    f.write_text(rig_toml(str(video)))
+    real_read, calls = RigSource.read, [0]
+
+    def read_then_interrupt(self):
+        calls[0] += 1
+        if calls[0] == 4:
+            raise KeyboardInterrupt
+        return real_read(self)
+
+    monkeypatch.setattr(RigSource, "read", read_then_interrupt)
+    assert main(["run", "--rig", str(f), "--quiet", "--trace", str(trace), "--report", str(report)]) == 130
+    lines = [json.loads(x) for x in trace.read_text().splitlines()]
+    out = json.loads(report.read_text())
+    assert len(lines) == 3 and out["ticks"] == 3 and out["ended"] == "interrupted"
+    assert all(ln["cmd"] == [0.0, 0.0, 0.0] or all(math.isfinite(v) for v in ln["cmd"]) for ln in lines)
