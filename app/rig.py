@@ -9,6 +9,9 @@
     kind = "video"           # see app.sources.registry: video | images | stereo_sbs | thermal_y16
     source = 0               # a file, a glob or folder (images), a device index or /dev/video* path
     hfov_deg = 70            # pinhole, principal point at the centre; or calibration = "FILE" (calibrate's)
+    # depth = "stereo_sgbm"  # stereo_sbs only: dense depth of the rectified left image (perception.depth),
+    #                        # with calibration = a stereo file (Middlebury calib.txt, ZED .conf, calibrate's)
+    # [cameras.depth_options] # the plugin's own keys (num_disparities = 64, block_size = 5, wls = false, ...)
     [drive]
     sink = "null"            # null (commands computed, nothing moves); ros2 comes later
     max_linear_mps = 0.4
@@ -38,7 +41,8 @@ from app.sources.registry import SOURCES, source_options
 
 TOP_KEYS = ("name", "rate_hz", "cameras", "drive", "mission")
 CAMERA_KEYS = ("name", "kind", "source", "hfov_deg", "calibration", "mount_m", "yaw_deg", "width", "height",
-               "read_timeout_s", "max_failures")
+               "read_timeout_s", "max_failures", "depth", "depth_options")
+DEPTH_KINDS = ("stereo_sbs",)  # camera kinds that give a stereo pair a depth plugin can match
 DRIVE_KEYS = ("sink", "max_linear_mps", "max_angular_rps", "max_accel_mps2")
 SINKS = {"null": "", "ros2": "not available yet (it comes with the ROS 2 bridge)"}
 # A camera-only rig has no marker fixes, so its pose is its own commands integrated (the odometry frame);
@@ -65,6 +69,8 @@ class CameraSpec:
     read_timeout_s: float = 1.0  # a read that takes longer is a skipped frame
     max_failures: int = 10  # this many failed reads in a row end the run
     options: dict[str, Any] = field(default_factory=dict)  # the kind's own keys (app.sources)
+    depth: str = ""  # a depth plugin (perception.depth.registry), or "": no depth
+    depth_options: dict[str, Any] = field(default_factory=dict)  # its keys, over its defaults
 
 
 @dataclass(frozen=True)
@@ -164,13 +170,21 @@ def _camera(raw: Any, i: int, base: Path, problems: list[str]) -> CameraSpec | N
     if not isinstance(cal, str):
         own.append(f"{where}calibration: expected a file name, got {type(cal).__name__}")
         cal = ""
+    depth, depth_opts = _depth(raw, kind, where, own)
     if "hfov_deg" in raw and cal:
         own.append(f"{where}: give hfov_deg or calibration, not both")
+    elif "depth" in raw and not cal:  # named once: an unknown or misplaced depth is its own line
+        if depth:
+            own.append(f"{where}calibration: missing (depth = {depth!r} needs a stereo calibration file)")
     elif "hfov_deg" not in raw and not cal:
         own.append(f"{where}hfov_deg: missing (or give calibration = FILE)")
     if cal:
         cal = _resolve(base, cal)
-        own.extend(f"{where}calibration: {p}" for p in _calibration_problems(cal, kind))
+        if "depth" in raw:  # a stereo file in any format stereo_formats reads, which the plugin (if known) takes
+            size = (raw["width"], raw["height"]) if "width" in raw and "height" in raw else None
+            own.extend(f"{where}{p}" for p in _depth_problems(cal, depth, depth_opts, size))
+        else:
+            own.extend(f"{where}calibration: {p}" for p in _calibration_problems(cal, kind))
     mount = raw.get("mount_m", [0.0, 0.0, 0.0])
     if not (isinstance(mount, list) and len(mount) == 3
             and all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in mount)):
@@ -185,7 +199,74 @@ def _camera(raw: Any, i: int, base: Path, problems: list[str]) -> CameraSpec | N
     if own:
         return None
     return CameraSpec(name, kind, source, hfov, cal, tuple(float(v) for v in mount), float(yaw), width, height,
-                      float(timeout), int(failures), own_opts)
+                      float(timeout), int(failures), own_opts, depth, depth_opts)
+
+
+def _depth(raw: dict[str, Any], kind: Any, where: str, problems: list[str]) -> tuple[str, dict[str, Any]]:
+    """``depth`` and ``depth_options``, checked against the plugin registry (the calibration is checked apart)."""
+    from perception.depth.registry import DEPTH_SOURCES, depth_options
+
+    depth = raw.get("depth", "")
+    opts = raw.get("depth_options", {})
+    if "depth_options" in raw and "depth" not in raw:
+        problems.append(f"{where}depth_options: given without depth = PLUGIN")
+        return "", {}
+    if "depth" not in raw:
+        return "", {}
+    if not isinstance(depth, str) or depth not in DEPTH_SOURCES:
+        close = difflib.get_close_matches(str(depth), list(DEPTH_SOURCES), n=1)
+        hint = f"did you mean '{close[0]}'?" if close else f"known: {', '.join(DEPTH_SOURCES)}"
+        problems.append(f"{where}depth: unknown depth plugin {depth!r} ({hint})")
+        return "", {}
+    if kind in SOURCES and kind not in DEPTH_KINDS:
+        problems.append(f"{where}depth: a {kind} camera is not a stereo pair (depth needs kind = "
+                        f"{' or '.join(repr(k) for k in DEPTH_KINDS)})")
+        return "", {}
+    if not isinstance(opts, dict):
+        problems.append(f"{where}depth_options: expected a table, got {type(opts).__name__}")
+        return "", {}
+    known = {k: v for k, v in depth_options(depth).items() if k != "calibration"}
+    before = len(problems)
+    for key in opts:
+        if key not in known:
+            problems.append(_unknown(f"{where}depth_options.", key, list(known)))
+    out: dict[str, Any] = {}
+    for key, v in opts.items():
+        if key not in known:
+            continue
+        d = known[key]
+        if isinstance(d, bool):
+            ok = isinstance(v, bool)
+        elif isinstance(d, int):
+            ok = isinstance(v, int) and not isinstance(v, bool)
+        elif isinstance(d, float):
+            ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        else:
+            ok = isinstance(v, type(d))
+        if ok:
+            out[key] = float(v) if isinstance(d, float) and not isinstance(d, bool) else v
+        else:
+            problems.append(f"{where}depth_options.{key}: expected {type(d).__name__} like {d!r}, got {v!r}")
+    return (depth, out) if len(problems) == before else ("", {})
+
+
+def _depth_problems(path: str, depth: str, options: dict[str, Any], size: Any = None) -> list[str]:
+    """A depth camera's calibration must be a stereo one (any format stereo_formats reads) its plugin takes."""
+    from perception.calibration import CalibrationError
+    from perception.calibration.stereo_formats import load_stereo_calibration
+    from perception.depth import DepthError, create_depth
+
+    try:
+        cal = load_stereo_calibration(path, image_size=size)
+    except (CalibrationError, OSError) as exc:
+        return [f"calibration: not a stereo calibration ({exc})"]
+    if not depth:  # an unknown plugin or bad options: already named
+        return []
+    try:
+        create_depth(depth, calibration=cal, **options)
+    except DepthError as exc:
+        return [f"depth_options: {exc}"]
+    return []
 
 
 def _options(raw: dict[str, Any], options: dict[str, Any], where: str, problems: list[str]) -> dict[str, Any]:

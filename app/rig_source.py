@@ -21,6 +21,7 @@ from app.robot_io import STOP, Command, CommandSink, NullSink, RobotDescription,
 from app.sources.base import CameraSource, ReadFailed, SourceError, TimedReader
 from app.sources.registry import create_source
 from perception.cameras import PinholeCamera
+from perception.depth import DepthSource
 from perception.frames import CameraInfo, FrameBundle, ImuSample, Odometry
 
 
@@ -77,11 +78,46 @@ class _Camera:
         self.failures = 0  # all run long
         self.in_a_row = 0
         self.maps: tuple[np.ndarray, np.ndarray] | None = None
+        self.depth: DepthSource | None = None  # built once, from the first frame's size (depth_camera)
+        self.raw: tuple[np.ndarray, np.ndarray] | None = None  # this tick's unrectified pair, for the matcher
 
     def close(self) -> None:
         self.read.close()
         if not self.read.busy:  # a stuck read's thread still holds the capture: releasing it under that read
             self.plugin.close()  # can crash the driver, so it is left to the process's exit
+
+
+def depth_camera(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: str
+                 ) -> tuple[dict[str, CameraInfo], DepthSource]:
+    """A stereo camera with ``depth``: its plugin, built once on the stereo calibration (any format
+    stereo_formats reads, a ZED file at the frames' resolution), and the CameraInfo of the *rectified* pair:
+    the left one's intrinsics are those of the rectified left image the depth map is aligned with
+    (``has_depth``), the right one sits a baseline to its right."""
+    from perception.calibration import CalibrationError
+    from perception.calibration.stereo_formats import load_stereo_calibration
+    from perception.cameras import mount_rotation
+    from perception.depth import DepthError, create_depth
+
+    names = image_names(spec)
+    h, w = images[names[0]].shape[:2]
+    try:
+        cal = load_stereo_calibration(spec.calibration, image_size=(w, h))
+        plugin = create_depth(spec.depth, calibration=cal, **spec.depth_options)
+    except (CalibrationError, DepthError) as exc:
+        raise SourceError(f"camera {spec.name!r}: {exc}") from None
+    for n in names:
+        if images[n].shape[:2] != (cal.height, cal.width):
+            raise SourceError(f"camera {spec.name!r}: frames are {images[n].shape[1]}x{images[n].shape[0]}, the "
+                              f"calibration is for {cal.width}x{cal.height}")
+    rect = plugin.rectification  # type: ignore[attr-defined]
+    yaw = math.radians(spec.yaw_deg)
+    p1, p2 = rect.P1, rect.P2
+    left = PinholeCamera(w, h, float(p1[0, 0]), float(p1[1, 1]), float(p1[0, 2]), float(p1[1, 2]))
+    right = PinholeCamera(w, h, float(p2[0, 0]), float(p2[1, 1]), float(p2[0, 2]), float(p2[1, 2]))
+    c_right = rect.R1 @ (-cal.R.T @ cal.T.reshape(3))  # the right camera's centre in the rectified left frame
+    mount_r = np.asarray(spec.mount_m, dtype=np.float64) + mount_rotation("pinhole", yaw) @ c_right
+    return {names[0]: left.info(names[0], spec.mount_m, yaw, modality, has_depth=True),
+            names[1]: right.info(names[1], tuple(mount_r), yaw, modality)}, plugin
 
 
 def camera_infos(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: str
@@ -146,7 +182,10 @@ class RigSource:
                 self.cameras.append(cam)
                 got = self._first(cam)
                 t0 = got[0] if t0 is None else t0
-                found, cam.maps = camera_infos(spec, got[1], cam.plugin.modality)
+                if spec.depth:
+                    found, cam.depth = depth_camera(spec, got[1], cam.plugin.modality)
+                else:
+                    found, cam.maps = camera_infos(spec, got[1], cam.plugin.modality)
                 span = getattr(cam.plugin, "temp_range_c", None)  # thermal: what grey 0 and 255 stand for
                 if span is not None:
                     found = {n: dataclasses.replace(i, temp_range_c=span) for n, i in found.items()}
@@ -155,6 +194,9 @@ class RigSource:
         except BaseException:
             self.close()
             raise
+        # the depth map is the tracking camera's: a depth camera whose left image the mission tracks
+        self._depth_cam = next((c for c in self.cameras if c.depth is not None
+                                and image_names(c.spec)[0] == rig.mission.camera), None)
         self._pending: tuple[float, dict[str, np.ndarray]] | None = (t0 or 0.0, first)
         self.tick = 0
         self.last_t = t0 or 0.0
@@ -177,6 +219,13 @@ class RigSource:
 
     @staticmethod
     def _undistort(cam: _Camera, images: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Undistorted images, or for a depth camera the rectified pair (the depth map's geometry), the raw
+        pair kept aside for the matcher (which rectifies its own grey copies)."""
+        if cam.depth is not None:
+            names = image_names(cam.spec)
+            cam.raw = (images[names[0]], images[names[1]])
+            left, right = cam.depth.rectification.rectify(*cam.raw)  # type: ignore[attr-defined]
+            return {names[0]: left, names[1]: right}
         if cam.maps is None:
             return images
         return {n: cv2.remap(img, *cam.maps, cv2.INTER_LINEAR) for n, img in images.items()}
@@ -213,7 +262,11 @@ class RigSource:
         self.last_t = max(self.last_t, t)
         odo = self.odometry.advance(t)
         robot = self.rig.robot
-        bundle = FrameBundle(t=float(t), tick=self.tick, robot=robot, images=images, depth=None, odometry=odo,
+        depth = None
+        dc = self._depth_cam
+        if dc is not None and dc.raw is not None and image_names(dc.spec)[0] in images:
+            depth = dc.depth.compute(*dc.raw).depth_m  # type: ignore[union-attr]
+        bundle = FrameBundle(t=float(t), tick=self.tick, robot=robot, images=images, depth=depth, odometry=odo,
                              imu=ImuSample(odo.wz, 0.0, 0.0), marker=None)
         self.tick += 1
         return {robot: bundle}
