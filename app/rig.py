@@ -6,10 +6,11 @@
     rate_hz = 15             # tick rate; also the time step of sources without their own clock
     [[cameras]]
     name = "left"            # the tracking camera by default (mission.camera)
-    kind = "video"           # see app.sources.registry: video | images | stereo_sbs | thermal_y16
-    source = 0               # a file, a glob or folder (images), a device index or /dev/video* path
+    kind = "video"           # see app.sources.registry: video | images | stereo_sbs | stereo_pair | thermal_y16
+    source = 0               # a file, a glob or folder (images), a device index or /dev/video* path;
+    #                        # stereo_pair: two of them, [left, right]
     hfov_deg = 70            # pinhole, principal point at the centre; or calibration = "FILE" (calibrate's)
-    # depth = "stereo_sgbm"  # stereo_sbs only: dense depth of the rectified left image (perception.depth),
+    # depth = "stereo_sgbm"  # stereo_sbs, stereo_pair: dense depth of the rectified left image (perception.depth),
     #                        # with calibration = a stereo file (Middlebury calib.txt, ZED .conf, calibrate's)
     # [cameras.depth_options] # the plugin's own keys (num_disparities = 64, block_size = 5, wls = false, ...)
     [drive]
@@ -42,7 +43,8 @@ from app.sources.registry import SOURCES, source_options
 TOP_KEYS = ("name", "rate_hz", "cameras", "drive", "mission")
 CAMERA_KEYS = ("name", "kind", "source", "hfov_deg", "calibration", "mount_m", "yaw_deg", "width", "height",
                "read_timeout_s", "max_failures", "depth", "depth_options")
-DEPTH_KINDS = ("stereo_sbs",)  # camera kinds that give a stereo pair a depth plugin can match
+STEREO_KINDS = ("stereo_sbs", "stereo_pair")  # camera kinds that yield a left and a right image
+DEPTH_KINDS = STEREO_KINDS  # camera kinds that give a stereo pair a depth plugin can match
 DRIVE_KEYS = ("sink", "max_linear_mps", "max_angular_rps", "max_accel_mps2")
 SINKS = {"null": "", "ros2": "not available yet (it comes with the ROS 2 bridge)"}
 # A camera-only rig has no marker fixes, so its pose is its own commands integrated (the odometry frame);
@@ -59,7 +61,7 @@ class RigError(ConfigError):
 class CameraSpec:
     name: str
     kind: str
-    source: str | int
+    source: str | int | tuple[str | int, str | int]  # stereo_pair: (left, right)
     hfov_deg: float | None = None
     calibration: str = ""  # resolved path, or ""
     mount_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -155,13 +157,13 @@ def _camera(raw: Any, i: int, base: Path, problems: list[str]) -> CameraSpec | N
     source = raw.get("source")
     if source is None:
         own.append(f"{where}source: missing")
-    elif isinstance(source, bool) or not isinstance(source, str | int) or (isinstance(source, int) and source < 0):
-        own.append(f"{where}source: expected a path, a glob or a device index, got {source!r}")
-    elif not is_device(source) and "://" not in str(source):
-        source = _resolve(base, source)
-        exists = bool(image_files(source)) if kind in ("images", "stereo_sbs") else Path(source).is_file()
-        if not exists and not (kind == "stereo_sbs" and Path(source).is_file()):
-            own.append(f"{where}source: nothing at {source}")
+    elif kind == "stereo_pair":
+        if not isinstance(source, list) or len(source) != 2:
+            own.append(f"{where}source: a stereo_pair camera takes two sources, [left, right], got {source!r}")
+        else:
+            source = tuple(_source(s, kind, base, f"{where}source[{k}]", own) for k, s in enumerate(source))
+    else:
+        source = _source(source, kind, base, f"{where}source", own)
     hfov = _number(raw, "hfov_deg", where, own)
     if hfov is not None and not hfov < 180:
         own.append(f"{where}hfov_deg: must be below 180 (got {hfov})")
@@ -200,6 +202,20 @@ def _camera(raw: Any, i: int, base: Path, problems: list[str]) -> CameraSpec | N
         return None
     return CameraSpec(name, kind, source, hfov, cal, tuple(float(v) for v in mount), float(yaw), width, height,
                       float(timeout), int(failures), own_opts, depth, depth_opts)
+
+
+def _source(source: Any, kind: Any, base: Path, key: str, problems: list[str]) -> Any:
+    """One capture: a device as it is, a path resolved and checked to be there (a file, or images)."""
+    if isinstance(source, bool) or not isinstance(source, str | int) or (isinstance(source, int) and source < 0):
+        problems.append(f"{key}: expected a path, a glob or a device index, got {source!r}")
+        return source
+    if is_device(source) or "://" in str(source):
+        return source
+    source = _resolve(base, source)
+    exists = bool(image_files(source)) if kind in ("images", *STEREO_KINDS) else Path(source).is_file()
+    if not exists and not (kind in STEREO_KINDS and Path(source).is_file()):
+        problems.append(f"{key}: nothing at {source}")
+    return source
 
 
 def _depth(raw: dict[str, Any], kind: Any, where: str, problems: list[str]) -> tuple[str, dict[str, Any]]:
@@ -301,9 +317,9 @@ def _calibration_problems(path: str, kind: Any) -> list[str]:
 
     try:
         cal = load_calibration(path)
-        if kind == "stereo_sbs" and cal.stereo is None:
-            return [f"{path} is not a stereo calibration (a stereo_sbs camera needs left and right)"]
-        if kind != "stereo_sbs" and len(cal.cameras) != 1:
+        if kind in STEREO_KINDS and cal.stereo is None:
+            return [f"{path} is not a stereo calibration (a {kind} camera needs left and right)"]
+        if kind not in STEREO_KINDS and len(cal.cameras) != 1:
             return [f"{path} has cameras {sorted(cal.cameras)}; a {kind} camera needs one"]
     except (CalibrationError, OSError) as exc:
         return [str(exc)]
@@ -379,8 +395,8 @@ def _non_finite(raw: dict[str, Any], prefix: str = "") -> list[tuple[str, float]
 
 
 def image_names(camera: CameraSpec) -> tuple[str, ...]:
-    """The images a camera yields: its name, or a side-by-side pair's two."""
-    if camera.kind == "stereo_sbs":
+    """The images a camera yields: its name, or a stereo camera's two."""
+    if camera.kind in STEREO_KINDS:
         names = camera.options.get("names") or (f"{camera.name}_left", f"{camera.name}_right")
         return tuple(names)
     return (camera.name,)

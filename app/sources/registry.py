@@ -12,6 +12,7 @@ SOURCES: dict[str, str] = {
     "video": "app.sources.video:VideoSource",
     "images": "app.sources.images:ImagesSource",
     "stereo_sbs": "app.sources.stereo_sbs:StereoSideBySide",
+    "stereo_pair": "app.sources.stereo_pair:StereoPair",
     "thermal_y16": "app.sources.thermal_y16:ThermalY16Source",
 }
 

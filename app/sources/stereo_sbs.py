@@ -23,6 +23,15 @@ def split_sbs(frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(frame[:, : w // 2]), np.ascontiguousarray(frame[:, w // 2:])
 
 
+def open_frames(camera: str, source: str | int, rate_hz: float, read_timeout_s: float) -> ImagesSource | VideoSource:
+    """A device or a video file (``video``), or a folder, glob or single image (``images``)."""
+    s = str(source)
+    still = not is_device(source) and (Path(s).is_dir() or any(c in s for c in "*?[")
+                                        or Path(s).suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp"))
+    return (ImagesSource(camera, s, rate_hz) if still else
+            VideoSource(camera, source, rate_hz, read_timeout_s=read_timeout_s))
+
+
 class StereoSideBySide:
     modality = "rgb"
 
@@ -32,11 +41,7 @@ class StereoSideBySide:
             raise SourceError(f"camera {camera!r}: names must be two, the left and the right image's")
         self.names = tuple(names) or (f"{camera}_left", f"{camera}_right")
         self.camera = camera
-        s = str(source)
-        still = not is_device(source) and (Path(s).is_dir() or any(c in s for c in "*?[")
-                                            or Path(s).suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp"))
-        self.inner: ImagesSource | VideoSource = (ImagesSource(camera, s, rate_hz) if still else
-                                                  VideoSource(camera, source, rate_hz, read_timeout_s=read_timeout_s))
+        self.inner = open_frames(camera, source, rate_hz, read_timeout_s)
 
     def read(self) -> Read:
         got = self.inner.read()

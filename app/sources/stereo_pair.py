@@ -1,0 +1,57 @@
+"""``stereo_pair``: two captures, a left and a right camera, read together as one stereo camera.
+
+``source = [LEFT, RIGHT]``, each a device, a video file, or a folder or glob of images (as ``stereo_sbs``
+takes one). Yields two images, ``<name>_left`` and ``<name>_right`` unless ``names`` gives them. Both sides
+are read in one ``read``, so one deadline covers the pair; a failed read of either side is one skipped
+frame, and both sides are still read that tick so they stay frame for frame in step. The first side to
+end ends the pair.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from app.sources.base import Read, ReadFailed, SourceError
+from app.sources.images import ImagesSource
+from app.sources.stereo_sbs import open_frames
+from app.sources.video import VideoSource
+
+
+class StereoPair:
+    modality = "rgb"
+
+    def __init__(self, camera: str, source: Sequence[str | int], rate_hz: float, names: tuple[str, ...] = (),
+                 read_timeout_s: float = 1.0) -> None:
+        if isinstance(source, str | int) or len(source) != 2:
+            raise SourceError(f"camera {camera!r}: source must be two, [left, right], got {source!r}")
+        if names and len(names) != 2:
+            raise SourceError(f"camera {camera!r}: names must be two, the left and the right image's")
+        self.names = tuple(names) or (f"{camera}_left", f"{camera}_right")
+        self.camera = camera
+        self.sides: list[ImagesSource | VideoSource] = []
+        try:
+            for s in source:
+                self.sides.append(open_frames(camera, s, rate_hz, read_timeout_s))
+        except BaseException:
+            self.close()
+            raise
+
+    def read(self) -> Read:
+        got: list[Read] = []
+        failed: list[str] = []
+        for side in self.sides:
+            try:
+                got.append(side.read())
+            except ReadFailed as exc:
+                failed.append(str(exc))
+                got.append(())  # type: ignore[arg-type]  # read, but no frame: neither None (the end) nor one
+        if any(g is None for g in got):
+            return None
+        if failed:
+            raise ReadFailed("; ".join(failed))
+        (t, left), (_, right) = got  # type: ignore[misc]
+        return t, {self.names[0]: left[self.camera], self.names[1]: right[self.camera]}
+
+    def close(self) -> None:
+        for side in self.sides:
+            side.close()
