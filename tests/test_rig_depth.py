@@ -58,6 +58,21 @@ def scene(tmp_path_factory):
     return d, left_rgb, valid, truth_m
 
 
+def assert_depth_matches_truth(depth, shape, valid, truth_m) -> None:
+    """A rig's depth map of the Motorcycle pair against its ground truth (shared with tests/test_stereo_pair.py)."""
+    assert depth is not None and depth.dtype == np.float32 and depth.shape == shape
+    # over the pixels with a ground truth and a depth (87 % of the former; the rest, the left band no
+    # right pixel sees and textureless far background, are NaN): measured 2.592 m against 2.625 m, 1.3 %
+    both = valid & np.isfinite(depth)
+    assert both.sum() >= 0.8 * valid.sum()
+    got, truth = float(np.median(depth[both])), float(np.median(truth_m[both]))
+    assert abs(got - truth) / truth <= 0.02, (got, truth)
+    # per pixel, a pixel without a depth counting as a miss (tests/test_stereo_depth.py's bar): 0.32 %
+    rel = np.abs(depth[valid] - truth_m[valid]) / truth_m[valid]
+    assert float(np.median(np.where(np.isfinite(rel), rel, np.inf))) <= 0.02
+    assert np.all(depth[np.isfinite(depth)] > 0)
+
+
 def test_bundles_carry_the_left_images_depth(scene) -> None:
     d, left_rgb, valid, truth_m = scene
     rig = load_rig(d / "rig.toml")
@@ -77,18 +92,8 @@ def test_bundles_carry_the_left_images_depth(scene) -> None:
         src.close()
     for b in bundles:
         f = b["motorcycle"]
-        assert f.depth is not None and f.depth.dtype == np.float32 and f.depth.shape == left_rgb.shape[:2]
+        assert_depth_matches_truth(f.depth, left_rgb.shape[:2], valid, truth_m)
         assert f.images["zed_left"].shape == left_rgb.shape
-        # over the pixels with a ground truth and a depth (87 % of the former; the rest, the left band no
-        # right pixel sees and textureless far background, are NaN): measured 2.592 m against 2.625 m, 1.3 %
-        both = valid & np.isfinite(f.depth)
-        assert both.sum() >= 0.8 * valid.sum()
-        got, truth = float(np.median(f.depth[both])), float(np.median(truth_m[both]))
-        assert abs(got - truth) / truth <= 0.02, (got, truth)
-        # per pixel, a pixel without a depth counting as a miss (tests/test_stereo_depth.py's bar): 0.32 %
-        rel = np.abs(f.depth[valid] - truth_m[valid]) / truth_m[valid]
-        assert float(np.median(np.where(np.isfinite(rel), rel, np.inf))) <= 0.02
-        assert np.all(f.depth[np.isfinite(f.depth)] > 0)
     # what the mission does with it: the depth_image ranging gets a range off a box, MapObstacles free space
     f = bundles[0]["motorcycle"]
     box = (300.0, 200.0, 100.0, 100.0)

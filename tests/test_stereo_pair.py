@@ -17,7 +17,7 @@ from app.rig import RigError, load_rig, rig_from_dict
 from app.rig_source import RigSource
 from app.sources.base import ReadFailed, SourceError
 from app.sources.registry import create_source
-from tests.test_rig_depth import RIG, _problems
+from tests.test_rig_depth import RIG, _problems, assert_depth_matches_truth
 from tests.test_sources import read_all, write_video
 from tests.test_stereo_depth import BASELINE_MM, DOFFS_PX, F_PX, _calib_txt
 
@@ -89,14 +89,7 @@ def test_motorcycle_pair_from_two_folders_with_depth(motorcycle, tmp_path: Path)
     finally:
         src.close()
     for b in bundles:
-        f = b["motorcycle"]
-        assert f.depth is not None and f.depth.dtype == np.float32 and f.depth.shape == left_rgb.shape[:2]
-        both = valid & np.isfinite(f.depth)
-        assert both.sum() >= 0.8 * valid.sum()
-        got, truth = float(np.median(f.depth[both])), float(np.median(truth_m[both]))
-        assert abs(got - truth) / truth <= 0.02, (got, truth)
-        rel = np.abs(f.depth[valid] - truth_m[valid]) / truth_m[valid]
-        assert float(np.median(np.where(np.isfinite(rel), rel, np.inf))) <= 0.02
+        assert_depth_matches_truth(b["motorcycle"].depth, left_rgb.shape[:2], valid, truth_m)
     report = tmp_path / "r.json"
     assert main(["run", "--rig", str(d / "rig.toml"), "--dry-run", "--max-ticks", "2", "--quiet",
                  "--report", str(report)]) == 0
