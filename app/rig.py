@@ -12,6 +12,9 @@
     hfov_deg = 70            # pinhole, principal point at the centre; or calibration = "FILE" (calibrate's)
     # depth = "stereo_sgbm"  # stereo_sbs, stereo_pair: dense depth of the rectified left image (perception.depth),
     #                        # with calibration = a stereo file (Middlebury calib.txt, ZED .conf, calibrate's)
+    # kind = "rgbd"          # source = [COLOUR, DEPTH]: the camera's own 16-bit depth (depth = "rgbd", implied),
+    #                        # aligned to colour (hfov_deg or a one-camera calibration), or calibration = a
+    #                        # stereo file (colour left, depth right) to register it; depth_options.depth_scale_m
     # [cameras.depth_options] # the plugin's own keys (num_disparities = 64, block_size = 5, wls = false, ...)
     [drive]
     sink = "null"            # null (commands computed, nothing moves); ros2 comes later
@@ -39,12 +42,16 @@ from app.config import ConfigError, MissionConfig, _merge, mission_config
 from app.sources.base import is_device
 from app.sources.images import image_files
 from app.sources.registry import SOURCES, source_options
+from perception.plugins import plugin_class
 
 TOP_KEYS = ("name", "rate_hz", "cameras", "drive", "mission")
 CAMERA_KEYS = ("name", "kind", "source", "hfov_deg", "calibration", "mount_m", "yaw_deg", "width", "height",
                "read_timeout_s", "max_failures", "depth", "depth_options")
 STEREO_KINDS = ("stereo_sbs", "stereo_pair")  # camera kinds that yield a left and a right image
-DEPTH_KINDS = STEREO_KINDS  # camera kinds that give a stereo pair a depth plugin can match
+PAIRED_KINDS = ("stereo_pair", "rgbd")  # camera kinds whose source is two captures
+# what each camera kind gives a depth plugin (the plugin's ``inputs`` must match): a stereo pair to match,
+# or an RGB-D camera's colour image and its own depth image
+DEPTH_INPUTS = {"stereo_sbs": "stereo", "stereo_pair": "stereo", "rgbd": "rgbd"}
 DRIVE_KEYS = ("sink", "max_linear_mps", "max_angular_rps", "max_accel_mps2")
 SINKS = {"null": "", "ros2": "not available yet (it comes with the ROS 2 bridge)"}
 # A camera-only rig has no marker fixes, so its pose is its own commands integrated (the odometry frame);
@@ -157,9 +164,10 @@ def _camera(raw: Any, i: int, base: Path, problems: list[str]) -> CameraSpec | N
     source = raw.get("source")
     if source is None:
         own.append(f"{where}source: missing")
-    elif kind == "stereo_pair":
+    elif kind in PAIRED_KINDS:
+        which = "[colour, depth]" if kind == "rgbd" else "[left, right]"
         if not isinstance(source, list) or len(source) != 2:
-            own.append(f"{where}source: a stereo_pair camera takes two sources, [left, right], got {source!r}")
+            own.append(f"{where}source: a {kind} camera takes two sources, {which}, got {source!r}")
         else:
             source = tuple(_source(s, kind, base, f"{where}source[{k}]", own) for k, s in enumerate(source))
     else:
@@ -172,21 +180,28 @@ def _camera(raw: Any, i: int, base: Path, problems: list[str]) -> CameraSpec | N
     if not isinstance(cal, str):
         own.append(f"{where}calibration: expected a file name, got {type(cal).__name__}")
         cal = ""
+    if kind == "rgbd" and "depth" not in raw:
+        raw = {**raw, "depth": "rgbd"}  # an RGB-D camera's depth is its own
     depth, depth_opts = _depth(raw, kind, where, own)
+    stereo_depth = "depth" in raw and kind != "rgbd"  # a matcher, which needs the pair's stereo calibration
     if "hfov_deg" in raw and cal:
         own.append(f"{where}: give hfov_deg or calibration, not both")
-    elif "depth" in raw and not cal:  # named once: an unknown or misplaced depth is its own line
+    elif stereo_depth and not cal:  # named once: an unknown or misplaced depth is its own line
         if depth:
             own.append(f"{where}calibration: missing (depth = {depth!r} needs a stereo calibration file)")
     elif "hfov_deg" not in raw and not cal:
         own.append(f"{where}hfov_deg: missing (or give calibration = FILE)")
     if cal:
         cal = _resolve(base, cal)
-        if "depth" in raw:  # a stereo file in any format stereo_formats reads, which the plugin (if known) takes
-            size = (raw["width"], raw["height"]) if "width" in raw and "height" in raw else None
+        size = (raw["width"], raw["height"]) if "width" in raw and "height" in raw else None
+        if stereo_depth:  # a stereo file in any format stereo_formats reads, which the plugin (if known) takes
             own.extend(f"{where}{p}" for p in _depth_problems(cal, depth, depth_opts, size))
+        elif kind == "rgbd":
+            own.extend(f"{where}{p}" for p in _rgbd_problems(cal, depth, depth_opts, size))
         else:
             own.extend(f"{where}calibration: {p}" for p in _calibration_problems(cal, kind))
+    elif kind == "rgbd" and depth:
+        own.extend(f"{where}{p}" for p in _plugin_problems(depth, depth_opts))
     mount = raw.get("mount_m", [0.0, 0.0, 0.0])
     if not (isinstance(mount, list) and len(mount) == 3
             and all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in mount)):
@@ -212,8 +227,9 @@ def _source(source: Any, kind: Any, base: Path, key: str, problems: list[str]) -
     if is_device(source) or "://" in str(source):
         return source
     source = _resolve(base, source)
-    exists = bool(image_files(source)) if kind in ("images", *STEREO_KINDS) else Path(source).is_file()
-    if not exists and not (kind in STEREO_KINDS and Path(source).is_file()):
+    stills = kind in ("images", "rgbd", *STEREO_KINDS)  # kinds that take a folder or glob of images
+    exists = bool(image_files(source)) if stills else Path(source).is_file()
+    if not exists and not (stills and kind != "images" and Path(source).is_file()):
         problems.append(f"{key}: nothing at {source}")
     return source
 
@@ -234,14 +250,17 @@ def _depth(raw: dict[str, Any], kind: Any, where: str, problems: list[str]) -> t
         hint = f"did you mean '{close[0]}'?" if close else f"known: {', '.join(DEPTH_SOURCES)}"
         problems.append(f"{where}depth: unknown depth plugin {depth!r} ({hint})")
         return "", {}
-    if kind in SOURCES and kind not in DEPTH_KINDS:
-        problems.append(f"{where}depth: a {kind} camera is not a stereo pair (depth needs kind = "
-                        f"{' or '.join(repr(k) for k in DEPTH_KINDS)})")
+    needs = getattr(plugin_class(DEPTH_SOURCES, depth, "depth source", ValueError), "inputs", "stereo")
+    if kind in SOURCES and DEPTH_INPUTS.get(kind) != needs:
+        fits = [k for k, v in DEPTH_INPUTS.items() if v == needs]
+        what = "a stereo pair" if needs == "stereo" else "an RGB-D camera"
+        problems.append(f"{where}depth: {depth!r} takes {what} and kind = {kind!r} is not one (it needs kind = "
+                        f"{' or '.join(repr(k) for k in fits)})")
         return "", {}
     if not isinstance(opts, dict):
         problems.append(f"{where}depth_options: expected a table, got {type(opts).__name__}")
         return "", {}
-    known = {k: v for k, v in depth_options(depth).items() if k != "calibration"}
+    known = {k: v for k, v in depth_options(depth).items() if k not in ("calibration", "registration")}
     before = len(problems)
     for key in opts:
         if key not in known:
@@ -270,19 +289,41 @@ def _depth_problems(path: str, depth: str, options: dict[str, Any], size: Any = 
     """A depth camera's calibration must be a stereo one (any format stereo_formats reads) its plugin takes."""
     from perception.calibration import CalibrationError
     from perception.calibration.stereo_formats import load_stereo_calibration
-    from perception.depth import DepthError, create_depth
 
     try:
         cal = load_stereo_calibration(path, image_size=size)
     except (CalibrationError, OSError) as exc:
         return [f"calibration: not a stereo calibration ({exc})"]
+    return _plugin_problems(depth, options, calibration=cal)
+
+
+def _plugin_problems(depth: str, options: dict[str, Any], **given: Any) -> list[str]:
+    """What the depth plugin itself refuses in its options (ranges, combinations)."""
+    from perception.depth import DepthError, create_depth
+
     if not depth:  # an unknown plugin or bad options: already named
         return []
     try:
-        create_depth(depth, calibration=cal, **options)
+        create_depth(depth, **given, **options)
     except DepthError as exc:
         return [f"depth_options: {exc}"]
     return []
+
+
+def _rgbd_problems(path: str, depth: str, options: dict[str, Any], size: Any = None) -> list[str]:
+    """An RGB-D camera's calibration: one camera's (the colour; depth comes aligned to it), or a stereo file
+    with colour as left and depth as right (its depth is registered into the colour image)."""
+    from perception.calibration import CalibrationError
+    from perception.calibration.stereo_formats import load_stereo_calibration
+
+    single = _calibration_problems(path, "rgbd")
+    if not single:
+        return _plugin_problems(depth, options)
+    try:
+        cal = load_stereo_calibration(path, image_size=size)
+    except (CalibrationError, OSError) as exc:
+        return [f"calibration: neither one camera's calibration ({single[0]}) nor a stereo one ({exc})"]
+    return _plugin_problems(depth, options, registration=cal)
 
 
 def _options(raw: dict[str, Any], options: dict[str, Any], where: str, problems: list[str]) -> dict[str, Any]:
@@ -395,7 +436,8 @@ def _non_finite(raw: dict[str, Any], prefix: str = "") -> list[tuple[str, float]
 
 
 def image_names(camera: CameraSpec) -> tuple[str, ...]:
-    """The images a camera yields: its name, or a stereo camera's two."""
+    """The images a camera gives the mission: its name, or a stereo camera's two (an RGB-D camera's depth image
+    is not one: it becomes the colour image's depth map)."""
     if camera.kind in STEREO_KINDS:
         names = camera.options.get("names") or (f"{camera.name}_left", f"{camera.name}_right")
         return tuple(names)

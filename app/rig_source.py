@@ -120,6 +120,43 @@ def depth_camera(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: s
             names[1]: right.info(names[1], tuple(mount_r), yaw, modality)}, plugin
 
 
+def rgbd_camera(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: str
+                ) -> tuple[dict[str, CameraInfo], DepthSource, tuple[np.ndarray, np.ndarray] | None]:
+    """An RGB-D camera: the colour image's CameraInfo (it carries the depth map), the ``rgbd`` plugin, and
+    the colour camera's undistortion maps where it is distorted. With a stereo calibration (colour left,
+    depth right) the plugin registers the depth into the colour image; otherwise the depth comes aligned."""
+    from perception.calibration import CalibrationError
+    from perception.calibration.calibration_file import load_calibration
+    from perception.calibration.stereo_formats import load_stereo_calibration
+    from perception.depth import DepthError, create_depth
+
+    name = spec.name
+    h, w = images[name].shape[:2]
+    yaw = math.radians(spec.yaw_deg)
+    maps = None
+    registration = None
+    try:
+        if spec.hfov_deg is not None:
+            camera = PinholeCamera.from_hfov(w, h, spec.hfov_deg)
+        else:
+            cal = load_calibration(spec.calibration)
+            if len(cal.cameras) == 1:
+                c = cal.camera()
+                k, dist = c.K, np.asarray(c.dist, dtype=np.float64).reshape(-1)
+            else:
+                registration = load_stereo_calibration(spec.calibration, image_size=(w, h))
+                k, dist = registration.K_left, registration.dist_left
+            camera = PinholeCamera(w, h, float(k[0, 0]), float(k[1, 1]), float(k[0, 2]), float(k[1, 2]))
+            if np.any(np.abs(dist) > 1e-9):
+                maps = cv2.initUndistortRectifyMap(k, dist, None, k, (w, h), cv2.CV_32FC1)
+        plugin = create_depth(spec.depth, registration=registration, **spec.depth_options)
+    except (CalibrationError, DepthError, OSError) as exc:
+        raise SourceError(f"camera {name!r}: {exc}") from None
+    if (camera.width, camera.height) != (w, h) or (spec.width or w, spec.height or h) != (w, h):
+        raise SourceError(f"camera {name!r}: frames are {w}x{h}, the calibration or the rig says otherwise")
+    return {name: camera.info(name, spec.mount_m, yaw, modality, has_depth=True)}, plugin, maps
+
+
 def camera_infos(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: str
                  ) -> tuple[dict[str, CameraInfo], tuple[np.ndarray, np.ndarray] | None]:
     """Each image's CameraInfo (hfov pinhole or the calibration file) and, for a distorted single camera,
@@ -182,7 +219,9 @@ class RigSource:
                 self.cameras.append(cam)
                 got = self._first(cam)
                 t0 = got[0] if t0 is None else t0
-                if spec.depth:
+                if spec.kind == "rgbd":
+                    found, cam.depth, cam.maps = rgbd_camera(spec, got[1], cam.plugin.modality)
+                elif spec.depth:
                     found, cam.depth = depth_camera(spec, got[1], cam.plugin.modality)
                 else:
                     found, cam.maps = camera_infos(spec, got[1], cam.plugin.modality)
@@ -220,7 +259,15 @@ class RigSource:
     @staticmethod
     def _undistort(cam: _Camera, images: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Undistorted images, or for a depth camera the rectified pair (the depth map's geometry), the raw
-        pair kept aside for the matcher (which rectifies its own grey copies)."""
+        pair kept aside for the matcher (which rectifies its own grey copies); an RGB-D camera's colour image
+        alone, its depth image kept aside for its plugin (which gives it the colour image's raw geometry, so
+        the map is undistorted as the colour image is, nearest-neighbour)."""
+        if cam.spec.kind == "rgbd":
+            colour, raw_depth = images[cam.spec.name], images[f"{cam.spec.name}_depth"]
+            cam.raw = (colour, raw_depth)
+            if cam.maps is not None:
+                colour = cv2.remap(colour, *cam.maps, cv2.INTER_LINEAR)
+            return {cam.spec.name: colour}
         if cam.depth is not None:
             names = image_names(cam.spec)
             cam.raw = (images[names[0]], images[names[1]])
@@ -266,6 +313,8 @@ class RigSource:
         dc = self._depth_cam
         if dc is not None and dc.raw is not None and image_names(dc.spec)[0] in images:
             depth = dc.depth.compute(*dc.raw).depth_m  # type: ignore[union-attr]
+            if dc.spec.kind == "rgbd" and dc.maps is not None:
+                depth = cv2.remap(depth, *dc.maps, cv2.INTER_NEAREST, borderValue=float("nan"))
         bundle = FrameBundle(t=float(t), tick=self.tick, robot=robot, images=images, depth=depth, odometry=odo,
                              imu=ImuSample(odo.wz, 0.0, 0.0), marker=None)
         self.tick += 1

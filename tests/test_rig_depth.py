@@ -122,7 +122,7 @@ def _problems(raw: dict) -> list[str]:
 
 @pytest.mark.parametrize("change, expected", [
     ({"depth": "stereo_bm"}, "cameras.zed.depth: unknown depth plugin 'stereo_bm' (did you mean 'stereo_sgbm'?)"),
-    ({"kind": "images"}, "cameras.zed.depth: a images camera is not a stereo pair"),
+    ({"kind": "images"}, "cameras.zed.depth: 'stereo_sgbm' takes a stereo pair and kind = 'images' is not one"),
     ({"calibration": "mono.txt"}, "cameras.zed.calibration: not a stereo calibration"),
     ({"calibration": None}, "cameras.zed.calibration: missing (depth = 'stereo_sgbm' needs a stereo calibration"),
     ({"depth_options": {"num_disparity": 64}}, "cameras.zed.depth_options.num_disparity: unknown key"),

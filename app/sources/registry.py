@@ -14,6 +14,7 @@ SOURCES: dict[str, str] = {
     "stereo_sbs": "app.sources.stereo_sbs:StereoSideBySide",
     "stereo_pair": "app.sources.stereo_pair:StereoPair",
     "thermal_y16": "app.sources.thermal_y16:ThermalY16Source",
+    "rgbd": "app.sources.rgbd:RgbdSource",
 }
 
 # every plugin takes these from the rig; the rest of its keyword arguments are its own [[cameras]] keys

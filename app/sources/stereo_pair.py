@@ -11,10 +11,28 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from app.sources.base import Read, ReadFailed, SourceError
+from app.sources.base import Images, Read, ReadFailed, SourceError
 from app.sources.images import ImagesSource
 from app.sources.stereo_sbs import open_frames
 from app.sources.video import VideoSource
+
+
+def read_in_step(sides: Sequence[ImagesSource | VideoSource]) -> list[tuple[float | None, Images]] | None:
+    """One read of every side, all of them even when one fails, so they stay frame for frame in step: None
+    when any has ended, ReadFailed naming each that failed, else every side's (t, images)."""
+    got: list[Read] = []
+    failed: list[str] = []
+    for side in sides:
+        try:
+            got.append(side.read())
+        except ReadFailed as exc:
+            failed.append(str(exc))
+            got.append(())  # type: ignore[arg-type]  # read, but no frame: neither None (the end) nor one
+    if any(g is None for g in got):
+        return None
+    if failed:
+        raise ReadFailed("; ".join(failed))
+    return got  # type: ignore[return-value]
 
 
 class StereoPair:
@@ -37,19 +55,10 @@ class StereoPair:
             raise
 
     def read(self) -> Read:
-        got: list[Read] = []
-        failed: list[str] = []
-        for side in self.sides:
-            try:
-                got.append(side.read())
-            except ReadFailed as exc:
-                failed.append(str(exc))
-                got.append(())  # type: ignore[arg-type]  # read, but no frame: neither None (the end) nor one
-        if any(g is None for g in got):
+        got = read_in_step(self.sides)
+        if got is None:
             return None
-        if failed:
-            raise ReadFailed("; ".join(failed))
-        (t, left), (_, right) = got  # type: ignore[misc]
+        (t, left), (_, right) = got
         return t, {self.names[0]: left[self.camera], self.names[1]: right[self.camera]}
 
     def close(self) -> None:

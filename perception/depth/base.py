@@ -19,7 +19,7 @@ class DepthError(ValueError):
 @dataclass(frozen=True)
 class DepthMap:
     depth_m: np.ndarray  # (H, W) float32 z-depth along the rectified left camera's axis; NaN where invalid
-    disparity_px: np.ndarray  # (H, W) float32 rectified disparity x_left - x_right; NaN where invalid
+    disparity_px: np.ndarray  # (H, W) float32 rectified disparity x_left - x_right; NaN where invalid (or none: RGB-D)
     points_m: np.ndarray | None  # (H, W, 3) float32 rectified left camera frame (x right, y down, z forward)
     ms: float  # wall time of the call, milliseconds
 
@@ -29,4 +29,9 @@ class DepthMap:
 
 
 class DepthSource(Protocol):
+    """``compute(left, right)``: a stereo pair's two images (``inputs = "stereo"``), or an RGB-D camera's colour
+    image and its raw depth image (``inputs = "rgbd"``)."""
+
+    inputs: str
+
     def compute(self, left: np.ndarray, right: np.ndarray) -> DepthMap: ...

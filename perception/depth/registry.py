@@ -9,6 +9,7 @@ from perception.plugins import build_plugin, plugin_class, signature_options
 
 DEPTH_SOURCES: dict[str, str] = {
     "stereo_sgbm": "perception.depth.stereo_sgbm:StereoSgbmDepth",
+    "rgbd": "perception.depth.rgbd:RgbdDepth",
 }
 
 

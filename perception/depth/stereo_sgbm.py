@@ -38,6 +38,8 @@ class StereoSgbmDepth:
     are OpenCV's usual grey-image settings; on Motorcycle they put 80 % of the pixels within 1 px of the truth.
     ``num_disparities`` must cover the nearest point: ``f B / Z_min - doffs - min_disparity``."""
 
+    inputs = "stereo"  # what a rig camera must give it: a left and a right image
+
     def __init__(self, calibration: StereoCalibration, num_disparities: int = 64, block_size: int = 5,
                  min_disparity: int = 0, mode: str = "3way", uniqueness_ratio: int = 10,
                  speckle_window_size: int = 100, speckle_range: int = 2, disp12_max_diff: int = 1,
