@@ -39,21 +39,23 @@ from pathlib import Path
 from typing import Any
 
 from app.config import ConfigError, MissionConfig, _merge, mission_config
+from app.rig_ros2 import Ros2Spec, ros2_spec
 from app.sources.base import is_device
 from app.sources.images import image_files
 from app.sources.registry import SOURCES, source_options
 from perception.plugins import plugin_class
 
-TOP_KEYS = ("name", "rate_hz", "cameras", "drive", "mission")
+TOP_KEYS = ("name", "rate_hz", "cameras", "drive", "mission", "ros2")
 CAMERA_KEYS = ("name", "kind", "source", "hfov_deg", "calibration", "mount_m", "yaw_deg", "width", "height",
                "read_timeout_s", "max_failures", "depth", "depth_options")
 STEREO_KINDS = ("stereo_sbs", "stereo_pair")  # camera kinds that yield a left and a right image
 PAIRED_KINDS = ("stereo_pair", "rgbd")  # camera kinds whose source is two captures
+ROS2_KINDS = ("ros2_image",)  # camera kinds whose source is a ROS 2 topic (they need [ros2])
 # what each camera kind gives a depth plugin (the plugin's ``inputs`` must match): a stereo pair to match,
 # or an RGB-D camera's colour image and its own depth image
 DEPTH_INPUTS = {"stereo_sbs": "stereo", "stereo_pair": "stereo", "rgbd": "rgbd"}
 DRIVE_KEYS = ("sink", "max_linear_mps", "max_angular_rps", "max_accel_mps2")
-SINKS = {"null": "", "ros2": "not available yet (it comes with the ROS 2 bridge)"}
+SINKS = ("null", "ros2")  # ros2: geometry_msgs/msg/Twist over zenoh ([ros2], app/rig_ros2.py)
 # A camera-only rig has no marker fixes, so its pose is its own commands integrated (the odometry frame);
 # the localiser's watchdog would call that pose stale within seconds and stop the robot for good. The
 # mission follows the target relative to the robot, which dead reckoning serves, so the rig waives it.
@@ -98,6 +100,12 @@ class Rig:
     drive: DriveSpec
     mission: MissionConfig
     path: str = ""
+    ros2: Ros2Spec | None = None  # the ROS 2 graph, when the drive or a camera or the odometry is on it
+
+    @property
+    def ros2_odometry(self) -> bool:
+        """The localiser's odometry comes from the robot's /odom, not from the commands."""
+        return self.ros2 is not None and bool(self.ros2.odom_topic)
 
     @property
     def robot(self) -> str:
@@ -381,8 +389,6 @@ def _drive(raw: Any, problems: list[str]) -> DriveSpec | None:
     sink = raw.get("sink", "null")
     if sink not in SINKS:
         own.append(f"drive.sink: unknown sink {sink!r} (known: {', '.join(SINKS)})")
-    elif SINKS[sink]:
-        own.append(f"drive.sink: {sink}: {SINKS[sink]}")
     limits = [_number(raw, k, "drive.", own, required=True) for k in DRIVE_KEYS[1:]]
     problems.extend(own)
     return None if own else DriveSpec(sink, *(float(v) for v in limits))
@@ -472,11 +478,14 @@ def rig_from_dict(raw: dict[str, Any], source: str = "rig", base: Path | None = 
                     problems.append(f"cameras.{c.name}.name: {n!r} is used twice")
                 seen.add(n)
     drive = _drive(raw.get("drive"), problems)
+    on_ros2 = "ros2" in raw or (drive is not None and drive.sink == "ros2") or any(
+        c.kind in ROS2_KINDS for c in cameras)
+    ros2 = ros2_spec(raw.get("ros2"), problems) if on_ros2 else None
     mission = _mission(raw.get("mission"), name, rate_hz, cameras, drive, source, problems)
     if problems:
         raise RigError(problems, source)
     assert drive is not None and mission is not None and rate_hz is not None
-    return Rig(name, float(rate_hz), tuple(cameras), drive, mission, source)
+    return Rig(name, float(rate_hz), tuple(cameras), drive, mission, source, ros2)
 
 
 def load_rig(path: str | Path, mission_over: dict[str, Any] | None = None) -> Rig:

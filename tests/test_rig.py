@@ -95,7 +95,14 @@ def test_good_rig_and_its_mission_defaults(tmp_path: Path, video: Path) -> None:
     (lambda r: r["cameras"][0].update(yaw_deg=math.inf), "cameras.left.yaw_deg: must be finite"),
     (lambda r: r["cameras"].append(dict(r["cameras"][0])), "cameras.left.name: 'left' is used twice"),
     (lambda r: r.pop("drive"), "drive: missing"),
-    (lambda r: r["drive"].update(sink="ros2"), "drive.sink: ros2: not available yet"),
+    (lambda r: r.update(ros2={"endpoint": "localhost:7447"}), "ros2.endpoint: expected a zenoh endpoint like"),
+    (lambda r: r.update(ros2={"domain_id": 300}), "ros2.domain_id: expected an integer 0 to 232"),
+    (lambda r: r.update(ros2={"distro": "iron"}), "ros2.distro: expected one of humble, jazzy, got 'iron'"),
+    (lambda r: r.update(ros2={"layout": "dds"}), "ros2.layout: expected one of rmw_zenoh, bridge"),
+    (lambda r: r.update(ros2={"cmd_vel_topic": "/cmd vel"}), "ros2.cmd_vel_topic: not a ROS 2 topic name"),
+    (lambda r: r.update(ros2={"odom_topic": 5}), "ros2.odom_topic: expected a string"),
+    (lambda r: r.update(ros2={"odom_wait_s": math.nan}), "ros2.odom_wait_s: expected a finite number"),
+    (lambda r: r.update(ros2={"odom": "/odom"}), "ros2.odom: unknown key (did you mean 'odom_topic'?)"),
     (lambda r: r["drive"].update(sink="can"), "drive.sink: unknown sink 'can'"),
     (lambda r: r["drive"].update(max_linear=1), "drive.max_linear: unknown key (did you mean 'max_linear_mps'?)"),
     (lambda r: r["drive"].pop("max_accel_mps2"), "drive.max_accel_mps2: missing"),
@@ -118,6 +125,7 @@ def test_every_problem_at_once(video: Path) -> None:
     raw = good(video)
     raw.update(rate_hz=math.nan, colour="red")
     raw["drive"]["sink"] = "ros2"
+    raw["ros2"] = {"distro": "iron"}
     raw["cameras"][0]["hfov_deg"] = -3
     found = problems(raw)
     assert len(found) == 4, found
@@ -141,13 +149,13 @@ def test_calibration_file_gives_the_intrinsics(tmp_path: Path, video: Path) -> N
 def test_rig_validate_command(tmp_path: Path, video: Path, capsys) -> None:
     ok, bad = tmp_path / "ok.toml", tmp_path / "bad.toml"
     ok.write_text(rig_toml(str(video)))
-    bad.write_text(rig_toml(str(video), camera="hfov_deg = nan").replace('sink = "null"', 'sink = "ros2"'))
+    bad.write_text(rig_toml(str(video), camera="hfov_deg = nan") + '[ros2]\nlayout = "dds"\n')
     assert main(["rig", "validate", str(ok)]) == 0
     assert capsys.readouterr().out == f"{ok}: ok\n"
     assert main(["rig", "validate", str(ok), str(bad)]) == 2
     lines = capsys.readouterr().out.splitlines()
     assert lines == [f"{ok}: ok", f"{bad}: cameras.front.hfov_deg: must be finite (got nan)",
-                     f"{bad}: drive.sink: ros2: not available yet (it comes with the ROS 2 bridge)"]
+                     f"{bad}: ros2.layout: expected one of rmw_zenoh, bridge, got 'dds'"]
 
 
 def test_run_bad_rig_exits_2(tmp_path: Path, capsys) -> None:
