@@ -15,10 +15,10 @@ $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
 	touch $@
 
-# the tests include the training pipeline's and the zenoh transport's: the test environment has the train (CPU
-# torch) and fleet (eclipse-zenoh) extras
+# the tests include the training pipeline's, the zenoh transport's and the ROS 2 wire's: the test environment has
+# the train (CPU torch), fleet (eclipse-zenoh) and ros2 (rosbags, eclipse-zenoh) extras
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test,train,fleet]"
+	$(BIN)/python -m pip install --quiet -e ".[test,train,fleet,ros2]"
 	touch $@ $(VENV)/.installed
 
 install: $(VENV)/.installed
