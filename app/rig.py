@@ -178,6 +178,12 @@ def _camera(raw: Any, i: int, base: Path, problems: list[str]) -> CameraSpec | N
             own.append(f"{where}source: a {kind} camera takes two sources, {which}, got {source!r}")
         else:
             source = tuple(_source(s, kind, base, f"{where}source[{k}]", own) for k, s in enumerate(source))
+    elif kind in ROS2_KINDS:
+        from app.rig_ros2 import TOPIC
+
+        if not isinstance(source, str) or not TOPIC.match(source):
+            own.append(f"{where}source: a {kind} camera's source is a ROS 2 topic like '/camera/image_raw', "
+                       f"got {source!r}")
     else:
         source = _source(source, kind, base, f"{where}source", own)
     hfov = _number(raw, "hfov_deg", where, own)
@@ -197,7 +203,7 @@ def _camera(raw: Any, i: int, base: Path, problems: list[str]) -> CameraSpec | N
     elif stereo_depth and not cal:  # named once: an unknown or misplaced depth is its own line
         if depth:
             own.append(f"{where}calibration: missing (depth = {depth!r} needs a stereo calibration file)")
-    elif "hfov_deg" not in raw and not cal:
+    elif "hfov_deg" not in raw and not cal and kind not in ROS2_KINDS:  # ros2_image: else its CameraInfo
         own.append(f"{where}hfov_deg: missing (or give calibration = FILE)")
     if cal:
         cal = _resolve(base, cal)

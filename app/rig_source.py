@@ -12,11 +12,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
+from typing import Any, Protocol
 
 import cv2
 import numpy as np
 
-from app.rig import CameraSpec, Rig, image_names
+from app.rig import ROS2_KINDS, CameraSpec, Rig, image_names
 from app.robot_io import STOP, Command, CommandSink, NullSink, RobotDescription, SourceInfo
 from app.sources.base import CameraSource, ReadFailed, SourceError, TimedReader
 from app.sources.registry import create_source
@@ -47,6 +48,19 @@ class CommandOdometry:
         self.t = t if self.t is None else max(self.t, t)
         return Odometry(self.x, self.y, self.theta, vx, vy, wz)
 
+    def imu(self) -> ImuSample:
+        """The yaw rate commanded (so the localiser's gyro and its odometry agree)."""
+        return ImuSample(float(self.command[2]), 0.0, 0.0)
+
+
+class OdometrySource(Protocol):
+    """Where a rig's pose comes from: its commands integrated (:class:`CommandOdometry`), or the robot's own
+    odometry (``app.ros2.bridge.Ros2Odometry``). ``advance(t)`` is None when no new reading came."""
+
+    def advance(self, t: float) -> Odometry | None: ...
+
+    def imu(self) -> ImuSample | None: ...
+
 
 class OdometrySink:
     """The drive side of a camera-only rig: tells the odometry what was commanded, then the drive (null)."""
@@ -70,10 +84,11 @@ class OdometrySink:
 class _Camera:
     """One opened rig camera: its plugin behind a read deadline, its failures counted."""
 
-    def __init__(self, spec: CameraSpec, rate_hz: float) -> None:
+    def __init__(self, spec: CameraSpec, rate_hz: float, ros2: Any = None) -> None:
         self.spec = spec
+        given = {"link": ros2} if spec.kind in ROS2_KINDS else {}
         self.plugin: CameraSource = create_source(spec.kind, camera=spec.name, source=spec.source, rate_hz=rate_hz,
-                                                  **spec.options)
+                                                  **given, **spec.options)
         self.read = TimedReader(self.plugin.read, spec.read_timeout_s, f"camera {spec.name!r}")
         self.failures = 0  # all run long
         self.in_a_row = 0
@@ -157,10 +172,11 @@ def rgbd_camera(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: st
     return {name: camera.info(name, spec.mount_m, yaw, modality, has_depth=True)}, plugin, maps
 
 
-def camera_infos(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: str
+def camera_infos(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: str, plugin: Any = None
                  ) -> tuple[dict[str, CameraInfo], tuple[np.ndarray, np.ndarray] | None]:
-    """Each image's CameraInfo (hfov pinhole or the calibration file) and, for a distorted single camera,
-    the undistortion maps (the calibration's model is that of the undistorted image)."""
+    """Each image's CameraInfo (hfov pinhole, the calibration file, or the camera's own CameraInfo topic for a
+    ros2_image camera given neither) and, for a distorted single camera, the undistortion maps (the
+    calibration's model is that of the undistorted image)."""
     names = image_names(spec)
     yaw = math.radians(spec.yaw_deg)
     for n in names:
@@ -173,6 +189,8 @@ def camera_infos(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: s
             h, w = images[n].shape[:2]
             out[n] = PinholeCamera.from_hfov(w, h, spec.hfov_deg).info(n, spec.mount_m, yaw, modality)
         return out, None
+    if not spec.calibration and hasattr(plugin, "intrinsics"):
+        return _topic_intrinsics(spec, images, modality, plugin)
     from perception.calibration import CalibrationError
     from perception.calibration.calibration_file import load_calibration
 
@@ -196,6 +214,30 @@ def camera_infos(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: s
     return infos, maps
 
 
+def _topic_intrinsics(spec: CameraSpec, images: Mapping[str, np.ndarray], modality: str, plugin: Any
+                      ) -> tuple[dict[str, CameraInfo], tuple[np.ndarray, np.ndarray] | None]:
+    """A ros2_image camera's intrinsics from its CameraInfo topic (plumb_bob distortion undistorted here)."""
+    got = plugin.intrinsics()
+    h, w = images[spec.name].shape[:2]
+    if got is None:
+        raise SourceError(f"camera {spec.name!r}: no CameraInfo on {plugin.info_topic!r} (give hfov_deg or "
+                          "calibration, or publish it)")
+    if (got.width, got.height) != (w, h):
+        raise SourceError(f"camera {spec.name!r}: frames are {w}x{h}, its CameraInfo says {got.width}x{got.height}")
+    k = np.asarray(got.K, dtype=np.float64).reshape(3, 3)
+    if not (np.all(np.isfinite(k)) and k[0, 0] > 0 and k[1, 1] > 0):
+        raise SourceError(f"camera {spec.name!r}: its CameraInfo has no usable K ({k.reshape(-1).tolist()})")
+    dist = np.asarray(got.D, dtype=np.float64).reshape(-1)
+    maps = None
+    if dist.size and np.any(np.abs(dist) > 1e-9):
+        if got.distortion_model not in ("plumb_bob", "rational_polynomial"):
+            raise SourceError(f"camera {spec.name!r}: distortion model {got.distortion_model!r} is not one OpenCV's "
+                              "pinhole undistortion takes (plumb_bob, rational_polynomial)")
+        maps = cv2.initUndistortRectifyMap(k, dist, None, k, (w, h), cv2.CV_32FC1)
+    cam = PinholeCamera(w, h, float(k[0, 0]), float(k[1, 1]), float(k[0, 2]), float(k[1, 2]))
+    return {spec.name: cam.info(spec.name, spec.mount_m, math.radians(spec.yaw_deg), modality)}, maps
+
+
 class RigSource:
     """The rig's cameras, read once a tick, as one robot's FrameBundle.
 
@@ -204,9 +246,11 @@ class RigSource:
     counts it; its watchdog stops the robot while frames stay away); ``max_failures`` in a row end the run.
     """
 
-    def __init__(self, rig: Rig, odometry: CommandOdometry | None = None) -> None:
+    def __init__(self, rig: Rig, odometry: OdometrySource | None = None,
+                 start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0), ros2: Any = None) -> None:
         self.rig = rig
-        self.odometry = odometry or CommandOdometry()
+        self.odometry: OdometrySource = odometry or CommandOdometry()
+        self.ros2 = ros2  # the rig's Ros2Link, for ros2_image cameras
         self.cameras: list[_Camera] = []
         self.ended: str | None = None  # why the source gave up (failed reads)
         self.finished = False  # a camera's file came to its end
@@ -215,7 +259,7 @@ class RigSource:
         t0: float | None = None
         try:
             for spec in rig.cameras:
-                cam = _Camera(spec, rig.rate_hz)
+                cam = _Camera(spec, rig.rate_hz, ros2)
                 self.cameras.append(cam)
                 got = self._first(cam)
                 t0 = got[0] if t0 is None else t0
@@ -224,7 +268,7 @@ class RigSource:
                 elif spec.depth:
                     found, cam.depth = depth_camera(spec, got[1], cam.plugin.modality)
                 else:
-                    found, cam.maps = camera_infos(spec, got[1], cam.plugin.modality)
+                    found, cam.maps = camera_infos(spec, got[1], cam.plugin.modality, cam.plugin)
                 span = getattr(cam.plugin, "temp_range_c", None)  # thermal: what grey 0 and 255 stand for
                 if span is not None:
                     found = {n: dataclasses.replace(i, temp_range_c=span) for n, i in found.items()}
@@ -239,7 +283,8 @@ class RigSource:
         self._pending: tuple[float, dict[str, np.ndarray]] | None = (t0 or 0.0, first)
         self.tick = 0
         self.last_t = t0 or 0.0
-        self.info = SourceInfo(name=rig.name, robots={rig.robot: RobotDescription(cameras=infos)}, n_ticks=None,
+        robot = RobotDescription(cameras=infos, start_pose=start_pose)
+        self.info = SourceInfo(name=rig.name, robots={rig.robot: robot}, n_ticks=None,
                                target_class=rig.mission.detector.target_class or "person", has_truth=False)
 
     @staticmethod
@@ -316,7 +361,7 @@ class RigSource:
             if dc.spec.kind == "rgbd" and dc.maps is not None:
                 depth = cv2.remap(depth, *dc.maps, cv2.INTER_NEAREST, borderValue=float("nan"))
         bundle = FrameBundle(t=float(t), tick=self.tick, robot=robot, images=images, depth=depth, odometry=odo,
-                             imu=ImuSample(odo.wz, 0.0, 0.0), marker=None)
+                             imu=self.odometry.imu(), marker=None)
         self.tick += 1
         return {robot: bundle}
 
@@ -325,8 +370,20 @@ class RigSource:
             cam.close()
 
 
-def open_rig(rig: Rig, inner: CommandSink | None = None) -> tuple[RigSource, OdometrySink]:
-    """The rig's frame source and its drive side sharing one command odometry (``inner``: the drive, null
-    by default)."""
+def open_rig(rig: Rig, inner: CommandSink | None = None, ros2: Any = None) -> tuple[RigSource, CommandSink]:
+    """The rig's frame source and its drive side (``inner``: the drive, null by default). Without odometry
+    they share one command odometry; with the robot's own (``ros2``, a Ros2Link, and ``[ros2] odom_topic``)
+    the first reading, waited for ``odom_wait_s``, is the start pose and the drive is ``inner`` itself."""
+    if ros2 is not None and rig.ros2_odometry:
+        from app.ros2.bridge import Ros2Odometry
+
+        odo = Ros2Odometry(ros2)
+        spec = rig.ros2
+        assert spec is not None
+        start = odo.wait_start(spec.odom_wait_s)
+        if start is None:
+            raise SourceError(f"ros2: no odometry on {spec.odom_topic!r} within {spec.odom_wait_s:g} s (is the robot's "
+                              f"driver publishing it, and is the router at {spec.endpoint} the robot's?)")
+        return RigSource(rig, odo, start, ros2), inner or NullSink()
     odometry = CommandOdometry()
-    return RigSource(rig, odometry), OdometrySink(odometry, inner)
+    return RigSource(rig, odometry, ros2=ros2), OdometrySink(odometry, inner)

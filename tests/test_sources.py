@@ -38,7 +38,7 @@ def read_all(src) -> list:
 
 
 def test_registry_names_every_kind() -> None:
-    assert set(SOURCES) == {"video", "images", "stereo_sbs", "stereo_pair", "thermal_y16", "rgbd"}
+    assert set(SOURCES) == {"video", "images", "stereo_sbs", "stereo_pair", "thermal_y16", "rgbd", "ros2_image"}
 
 
 def test_video_file_frames_timed_by_its_fps(tmp_path: Path) -> None:

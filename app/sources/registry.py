@@ -15,10 +15,12 @@ SOURCES: dict[str, str] = {
     "stereo_pair": "app.sources.stereo_pair:StereoPair",
     "thermal_y16": "app.sources.thermal_y16:ThermalY16Source",
     "rgbd": "app.sources.rgbd:RgbdSource",
+    "ros2_image": "app.sources.ros2_image:Ros2ImageSource",
 }
 
-# every plugin takes these from the rig; the rest of its keyword arguments are its own [[cameras]] keys
-COMMON = ("camera", "source", "rate_hz")
+# every plugin takes these from the rig (link: the rig's ROS 2 node, for ros2_image); the rest of its
+# keyword arguments are its own [[cameras]] keys
+COMMON = ("camera", "source", "rate_hz", "link")
 
 
 def source_class(kind: str) -> type:
