@@ -17,11 +17,13 @@
     #                        # stereo file (colour left, depth right) to register it; depth_options.depth_scale_m
     # [cameras.depth_options] # the plugin's own keys (num_disparities = 64, block_size = 5, wls = false, ...)
     [drive]
-    sink = "null"            # null (commands computed, nothing moves); ros2 comes later
+    sink = "null"            # null (commands computed, nothing moves) | ros2 (Twist on [ros2] cmd_vel_topic)
     max_linear_mps = 0.4
     max_angular_rps = 1.0
     max_accel_mps2 = 0.5
     [mission]                # as in a scenario (app.config); the target class from [mission.detector]
+    [ros2]                   # optional: the robot's ROS 2 graph over zenoh (app/rig_ros2.py); with it the
+    #                        # odometry is the robot's /odom, and kind = "ros2_image" cameras read topics
 
 Relative paths (sources, calibration files) are relative to the rig file's folder. Every problem is
 reported at once, one line naming the key, as :class:`RigError`.

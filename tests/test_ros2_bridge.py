@@ -164,6 +164,38 @@ def test_odometry_is_the_robots_own_and_only_fresh_readings_count(endpoint) -> N
             time.sleep(0.01)
             nxt = odo.advance(0.1)
         assert nxt is not None and nxt.x == pytest.approx(1.6) and nxt.vx == pytest.approx(0.3)
+        # a sample that does not decode is dropped and counted, never given to the localiser; the count is in
+        # the report
+        raw = zenoh.open(zenoh.Config.from_json5(json.dumps({"mode": "client", "connect": {"endpoints": [endpoint]},
+                                                             "scouting": {"multicast": {"enabled": False}}})))
+        try:
+            good = rt.encode(rt.ODOMETRY, rt.make_odometry(0.0, 0.0, 0.0, 0.0, 0.0, time.time()))
+            raw.put(pub.key, good[:-40], attachment=bytes(33))  # truncated CDR, a malformed attachment
+            deadline = time.monotonic() + 5
+            while not link.report()["dropped"] and time.monotonic() < deadline:
+                time.sleep(0.02)
+        finally:
+            raw.close()
+        assert sum(link.report()["dropped"]["/odom"].values()) >= 1
+        assert odo.advance(0.2) is None
+    finally:
+        driver.close()
+        link.close()
+
+
+def test_imu_yaw_rate_goes_to_the_localiser(endpoint) -> None:
+    link = Ros2Link(Ros2Spec(endpoint=endpoint, imu_topic="/imu/data"))
+    driver = Ros2Node(endpoint, "fake_imu")
+    try:
+        odo = Ros2Odometry(link)
+        pub = driver.publisher("/imu/data", rt.IMU)
+        deadline = time.monotonic() + 5
+        got = None
+        while got is None and time.monotonic() < deadline:
+            pub.publish(rt.make_imu((0.0, 0.0, 0.25), (0.1, -0.2, 9.81), time.time()))
+            time.sleep(0.02)
+            got = odo.imu()
+        assert got is not None and (got.gyro_z, got.accel_x, got.accel_y) == pytest.approx((0.25, 0.1, -0.2))
     finally:
         driver.close()
         link.close()
