@@ -15,6 +15,7 @@ DETECTORS: dict[str, str] = {
     "yolo_onnx": "perception.detectors.yolo_onnx:YoloOnnxDetector",
     "thermal_blob": "perception.detectors.thermal_blob:ThermalBlobDetector",
     "cascade": "perception.detectors.cascade:CascadeDetector",
+    "blazepose_onnx": "perception.detectors.blazepose:BlazePoseDetector",
 }
 
 
