@@ -373,13 +373,42 @@ class EstimateTarget(MissionBehaviour):
 
 
 class MapObstacles(MissionBehaviour):
-    """Free space by bearing from the depth image, with the floor and the target itself removed."""
+    """Free space by bearing from the depth image, with the floor and the target itself removed; what is
+    static goes into the obstacle memory.
 
-    READS = (FRAME, TARGET_BOX, ROBOT_POSE, TARGET_DEPTH)
+    The memory holds what the robot has passed and no longer sees, so it must hold only what stays put:
+    the target and every detected person or robot are left out of it (they are obstacles only where the
+    robot sees them now, in this tick's free space), and remembered cells that the depth image now sees
+    through are forgotten (someone who walked away, a body no detector boxed).
+    """
+
+    READS = (FRAME, TARGET_BOX, ROBOT_POSE, TARGET_DEPTH, DETECTIONS)
     WRITES = (FREE_SPACE, OBSTACLE_MEMORY)  # adds to the memory
+
+    BODY_BOXES_S = 0.5  # a detector's boxes stand for the bodies this long after it ran (it runs every few frames)
+    BODY_BOX_GROWTH = 0.25  # ... grown by this share each way, for the motion since
+
+    def __init__(self, name: str, ctx) -> None:
+        super().__init__(name, ctx)
+        self.bodies: list[tuple[float, float, float, float]] = []
+        self.bodies_t = -math.inf
+
+    def body_boxes(self, t: float, target_box) -> list[tuple[float, float, float, float]]:
+        """The boxes of every body in view: this tick's detections, or the last run's (grown), and the target."""
+        dets = self.get(DETECTIONS)
+        if dets is not None:
+            self.bodies, self.bodies_t = [tuple(d.box) for d in dets], t
+        boxes = []
+        if t - self.bodies_t <= self.BODY_BOXES_S:
+            g = self.BODY_BOX_GROWTH if dets is None else 0.0
+            boxes = [(x - g * w, y - g * h, w * (1 + 2 * g), h * (1 + 2 * g)) for x, y, w, h in self.bodies]
+        if target_box is not None:
+            boxes.append(tuple(target_box))
+        return boxes
 
     def update(self) -> Status:
         frame, box = self.get(FRAME), self.get(TARGET_BOX)
+        bodies = self.body_boxes(frame.t, box)  # every tick, so the boxes stay fresh between maps
         if frame.depth is None:
             self.set(FREE_SPACE, None)
             return Status.SUCCESS
@@ -394,10 +423,14 @@ class MapObstacles(MissionBehaviour):
                 region = depth[y0:int(box[1] + box[3]) + 1, x0:int(box[0] + box[2]) + 1]
                 with np.errstate(invalid="ignore"):
                     region[region > sample.depth_m - 0.35] = np.nan
-            free = free_space_from_depth(depth, self.ctx.camera, self.ctx.obstacle_config)
+            cfg = self.ctx.obstacle_config
+            free = free_space_from_depth(depth, self.ctx.camera, cfg)
             memory = self.get(OBSTACLE_MEMORY)
             if memory is not None:
-                memory.add(frame.t, free.points_body, self.get(ROBOT_POSE))
+                pose = self.get(ROBOT_POSE)
+                static = free_space_from_depth(depth, self.ctx.camera, cfg, exclude=bodies) if bodies else free
+                memory.forget_seen_through(free, pose)
+                memory.add(frame.t, static.points_body, pose)
         self.set(FREE_SPACE, free)
         near = float(np.min(free.ranges_m)) if len(free.ranges_m) else math.inf
         self.feedback_message = f"nearest obstacle {near:.2f} m"

@@ -280,6 +280,28 @@ class ObstacleMemory:
         for k in old:
             del self._cells[k]
 
+    def forget_seen_through(self, free: FreeSpace, pose, margin_m: float = 0.15) -> int:
+        """Forget the cells the current view sees through: in a known sector, beyond the camera's blind zone,
+        and nearer than that sector's nearest obstacle by ``margin_m``. What moved away goes; what the view
+        does not reach (beside the robot, below the camera) stays. Returns how many were forgotten."""
+        if not self._cells:
+            return 0
+        keys = list(self._cells)
+        pts = self.points_body(pose)
+        rng = np.hypot(pts[:, 0], pts[:, 1])
+        bearing = np.arctan2(pts[:, 1], pts[:, 0])
+        lo, hi = free.fov_rad
+        width = 2.0 * free.half_width_rad
+        inside = (bearing > lo) & (bearing < hi)
+        sector = np.clip(((bearing - lo) / width).astype(np.int64), 0, len(free.ranges_m) - 1)
+        assert free.unknown is not None
+        known = ~free.unknown[sector]
+        seen_through = (inside & known & (rng > max(free.blind_m, free.robot_radius_m))
+                        & (rng < np.minimum(free.ranges_m[sector], free.max_range_m) - margin_m))
+        for i in np.nonzero(seen_through)[0]:
+            del self._cells[keys[i]]
+        return int(np.count_nonzero(seen_through))
+
     def __len__(self) -> int:
         return len(self._cells)
 

@@ -12,6 +12,7 @@ import pytest
 from py_trees.common import Status
 
 from behaviours.context import (
+    DETECTIONS,
     FRAME,
     FREE_SPACE,
     MAP_GRID,
@@ -133,6 +134,58 @@ def test_the_memory_keeps_the_wall_in_the_world_frame(make_ctx) -> None:
     world = ctx.obstacle_memory.points_body((0.0, 0.0, 0.0))  # body frame at the world origin: world points
     assert np.all(np.abs(world[:, 1] - (pose[1] + WALL_X)) < 0.06)
     assert np.all(world[:, 0] < pose[0] + 0.1), "left of the robot, which faces +y"
+
+
+def _remembered_near(ctx, xy, radius=0.3) -> int:
+    pts = ctx.obstacle_memory.points_body((0.0, 0.0, 0.0))
+    return int(np.count_nonzero(np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1]) < radius))
+
+
+def _detection(box):
+    from perception.detectors.base import Detection
+
+    return Detection(box, 0.9, 0, "person")
+
+
+def test_people_are_obstacles_now_but_never_remembered(make_ctx) -> None:
+    """A bystander 1 m away (detected, not the target) blocks this tick's free space but does not enter the
+    memory; the target without its depth does not either; the wall does."""
+    person_xy = (1.05, -0.37)  # where TARGET_BOX_PX's pixels at 1 m z-depth land in the body frame
+    for target_box, dets in ((None, [_detection(TARGET_BOX_PX)]), (TARGET_BOX_PX, [])):
+        ctx, node, bb = _obstacles(make_ctx)
+        bb.write(**{FRAME: bundle(depth=_depth(person=True)), TARGET_BOX: target_box, TARGET_DEPTH: None,
+                    DETECTIONS: dets})
+        tick(node)
+        assert _sectors(bb[FREE_SPACE], -24, -17).min() < 1.2, "the person blocks the view now"
+        assert _remembered_near(ctx, person_xy) == 0, "but is not remembered"
+        assert _remembered_near(ctx, (WALL_X, 0.8)) > 0, "the wall is"
+
+
+def test_a_detectors_boxes_cover_the_ticks_it_skips(make_ctx) -> None:
+    ctx, node, bb = _obstacles(make_ctx, {"avoid": {"map_every": 1}})
+    bb.write(**{FRAME: bundle(t=0.0, tick=0, depth=_depth()), TARGET_BOX: None, TARGET_DEPTH: None,
+                DETECTIONS: [_detection(TARGET_BOX_PX)]})
+    tick(node)
+    bb.write(**{FRAME: bundle(t=0.2, tick=1, depth=_depth(person=True)), DETECTIONS: None})  # not run this tick
+    tick(node)
+    assert _remembered_near(ctx, (1.05, -0.37)) == 0
+    bb.write(**{FRAME: bundle(t=1.0, tick=2, depth=_depth(person=True)), DETECTIONS: None})  # boxes too old
+    tick(node)
+    assert _remembered_near(ctx, (1.05, -0.37)) > 0, "an unboxed body is remembered..."
+    bb.write(**{FRAME: bundle(t=1.2, tick=3, depth=_depth()), DETECTIONS: None})  # ... until it is seen through
+    tick(node)
+    assert _remembered_near(ctx, (1.05, -0.37)) == 0
+    assert _remembered_near(ctx, (WALL_X, 0.8)) > 0, "what is still there stays"
+
+
+def test_what_the_view_does_not_reach_is_kept(make_ctx) -> None:
+    """Cells beside the robot (out of the camera's view) and behind an obstacle are not forgotten."""
+    ctx, node, bb = _obstacles(make_ctx, {"avoid": {"map_every": 1}})
+    ctx.obstacle_memory.add(0.0, np.array([[0.0, 0.6], [0.0, 0.65], [3.0, 1.0]]), (0.0, 0.0, 0.0))
+    bb.write(**{FRAME: bundle(t=0.1, tick=0, depth=_depth()), TARGET_BOX: None, TARGET_DEPTH: None, DETECTIONS: None})
+    tick(node)
+    assert _remembered_near(ctx, (0.0, 0.62), 0.1) == 2, "beside the robot"
+    assert _remembered_near(ctx, (3.0, 1.0), 0.1) == 1, "behind the wall (2 m ahead on the left)"
 
 
 # -- UpdateMap -------------------------------------------------------------------------------------------------
