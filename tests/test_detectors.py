@@ -385,7 +385,7 @@ def test_bad_settings(tmp_path, kwargs, message):
 # -- registry ----------------------------------------------------------------------------------------------------
 def test_registry(tmp_path):
     assert set(DETECTORS) >= {"yolo_onnx", "thermal_blob"}
-    known = "cascade, thermal_blob, yolo_onnx"
+    known = "blazepose_onnx, cascade, thermal_blob, yolo_onnx"
     with pytest.raises(DetectorError, match=f"unknown detector 'yolo9000'; known detectors: {known}"):
         create_detector("yolo9000")
     with pytest.raises(DetectorError, match="unknown config key.* colour, conff"):
