@@ -306,7 +306,7 @@ def test_no_names_falls_back_to_class_ids(tmp_path):
 
 def test_provider_choice_is_logged_and_unavailable_ones_refused(tmp_path, caplog):
     path = make_model(tmp_path / "p.onnx", v8_output([[32, 32, 20, 10]], [[0.9, 0.0]]))
-    with caplog.at_level(logging.INFO, logger="perception.detectors.yolo_onnx"):
+    with caplog.at_level(logging.INFO, logger="perception.detectors.onnx_session"):
         det = YoloOnnxDetector(path)
     assert det.provider in det.session.get_providers()
     assert any(det.provider in r.getMessage() and "runs on" in r.getMessage() for r in caplog.records)

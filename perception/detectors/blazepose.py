@@ -33,7 +33,7 @@ import numpy as np
 
 from perception.detectors.base import Detection, DetectorError, check_fraction, check_frame, check_positive_int
 from perception.detectors.letterbox import letterbox, to_input_tensor, unletterbox_boxes
-from perception.detectors.yolo_onnx import DEFAULT_PROVIDERS
+from perception.detectors.onnx_session import DEFAULT_PROVIDERS, open_session
 
 log = logging.getLogger(__name__)
 
@@ -153,32 +153,6 @@ def body_boxes(keypoints: np.ndarray, boxes: np.ndarray) -> tuple[np.ndarray, np
     c = np.einsum("ij,ij->i", rel, n) / np.maximum(r, 1e-9)
     ok = (r >= MIN_RADIUS_PX) & (a >= -BODY_DOWN) & (a <= BODY_UP) & (np.abs(c) <= BODY_HALF_WIDTH)
     return out, ok
-
-
-def open_session(path: Path, providers: Sequence[str], threads: int, who: str):
-    """An onnxruntime session with yolo_onnx's provider choice and thread settings (one intra-op pool, no inter)."""
-    import onnxruntime as ort  # here, so the registry can list plugins without loading onnxruntime
-
-    if not path.is_file():
-        raise DetectorError(f"no model file at {path}" if not path.exists() else f"{path} is not a model file")
-    if isinstance(providers, str):
-        providers = [providers]
-    available = ort.get_available_providers()
-    chosen = [p for p in providers if (p[0] if isinstance(p, tuple | list) else p) in available]
-    if not chosen:
-        raise DetectorError(f"{path}: none of the execution providers {list(providers)} is available here; "
-                            f"available: {available}")
-    opts = ort.SessionOptions()
-    opts.intra_op_num_threads = threads
-    opts.inter_op_num_threads = 1
-    opts.log_severity_level = 3
-    try:
-        session = ort.InferenceSession(str(path), sess_options=opts, providers=chosen)
-    except Exception as exc:  # onnxruntime raises its own types
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise DetectorError(f"{path} is not a readable ONNX model: {first[:300]}") from None
-    log.info("%s: %s runs on %s (available %s)", who, path.name, session.get_providers()[0], available)
-    return session
 
 
 class BlazePoseDetector:

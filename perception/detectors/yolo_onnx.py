@@ -30,10 +30,10 @@ import numpy as np
 
 from perception.detectors.base import Detection, DetectorError, check_fraction, check_frame, check_positive_int
 from perception.detectors.letterbox import letterbox, to_input_tensor, unletterbox_boxes
+from perception.detectors.onnx_session import DEFAULT_PROVIDERS, open_session
 
 log = logging.getLogger(__name__)
 
-DEFAULT_PROVIDERS = ("TensorrtExecutionProvider", "CUDAExecutionProvider", "CPUExecutionProvider")
 LAYOUTS = ("v8", "v5", "end2end")
 EXPECTED = ("[1, 4 + nc, N] (YOLOv8/YOLO11), [1, N, 5 + nc] (YOLOv5, with objectness) "
             "or [1, K, 6] (end-to-end: x1, y1, x2, y2, score, class)")
@@ -197,43 +197,14 @@ class YoloOnnxDetector:
                  classes: Sequence[str | int] | None = None, providers: Sequence[str] = DEFAULT_PROVIDERS,
                  threads: int = 1, max_detections: int = 100, input_shape: int | Sequence[int] | None = None,
                  layout: str | None = None, names: Sequence[str] | None = None) -> None:
-        import onnxruntime as ort  # here, so the registry can list plugins without loading onnxruntime
-
         self.model_path = Path(model_path)
         self.conf_threshold = check_fraction("conf_threshold", conf_threshold)
         self.iou_threshold = check_fraction("iou_threshold", iou_threshold)
         self.threads = check_positive_int("threads", threads)
         self.max_detections = check_positive_int("max_detections", max_detections)
         path = self.model_path
-        if not path.exists():
-            raise DetectorError(f"no model file at {path}")
-        if not path.is_file():
-            raise DetectorError(f"{path} is not a model file (it is a directory or a special file)")
-        try:
-            with path.open("rb") as f:
-                f.read(1)
-        except OSError as exc:
-            raise DetectorError(f"cannot read the model file {path}: {exc.strerror or exc}") from None
-
-        if isinstance(providers, str):
-            providers = [providers]
-        available = ort.get_available_providers()
-        chosen = [p for p in providers if (p[0] if isinstance(p, tuple | list) else p) in available]
-        if not chosen:
-            raise DetectorError(f"{path}: none of the execution providers {list(providers)} is available here; "
-                                f"available: {available}")
-        opts = ort.SessionOptions()
-        opts.intra_op_num_threads = self.threads
-        opts.inter_op_num_threads = 1
-        opts.log_severity_level = 3
-        try:
-            self.session = ort.InferenceSession(str(path), sess_options=opts, providers=chosen)
-        except Exception as exc:  # onnxruntime raises its own types (InvalidProtobuf, Fail, InvalidGraph...)
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise DetectorError(f"{path} is not a readable ONNX model: {first[:300]}") from None
+        self.session = open_session(path, providers, self.threads, "yolo_onnx")
         self.provider = self.session.get_providers()[0]
-        log.info("yolo_onnx: %s runs on %s (requested %s; available %s)", path.name, self.provider,
-                 [p[0] if isinstance(p, tuple | list) else p for p in providers], available)
 
         meta = self.session.get_modelmeta().custom_metadata_map
         self.metadata = dict(meta)
