@@ -77,17 +77,15 @@ def _as_uint8(image: np.ndarray) -> np.ndarray:
 
 
 def build_detector(name: str, model: str | None, threads: int) -> Any:
-    """The plugin as the mission builds it: the mission's default model for the plugin unless one is given."""
-    from app.config import DetectorConfig
-    from app.robot_runner import PLUGIN_DEFAULT_MODELS, resolve_model_path
-    from perception.detectors.registry import create_detector, detector_options
+    """The plugin as the mission builds it: the mission's default model and thresholds for the plugin unless
+    a model is given."""
+    import dataclasses
 
-    d = DetectorConfig()
-    path = model or PLUGIN_DEFAULT_MODELS.get(name, d.model)
-    offered = {"model_path": resolve_model_path(path), "conf_threshold": d.conf_threshold,
-               "iou_threshold": d.iou_threshold, "threads": threads, "providers": list(d.providers)}
-    accepted = set(detector_options(name))
-    return create_detector(name, **{k: v for k, v in offered.items() if k in accepted})
+    from app.config import DetectorConfig
+    from app.robot_runner import detector_kwargs
+    from perception.detectors.registry import create_detector
+
+    return create_detector(name, **detector_kwargs(dataclasses.replace(DetectorConfig(), plugin=name), model, threads))
 
 
 def run(args: argparse.Namespace) -> int:

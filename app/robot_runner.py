@@ -63,11 +63,7 @@ def build_context(robot: str, camera: CameraInfo, config: MissionConfig, target_
     """
     d, t = config.detector, config.tracking
     if detector is None:
-        model = PLUGIN_DEFAULT_MODELS.get(d.plugin, d.model) if d.model == DetectorConfig.model else d.model
-        offered = {"model_path": resolve_model_path(model), "conf_threshold": d.conf_threshold,
-                   "iou_threshold": d.iou_threshold, "threads": d.threads, "providers": list(d.providers)}
-        accepted = set(detector_options(d.plugin))
-        detector = create_detector(d.plugin, **{k: v for k, v in offered.items() if k in accepted})
+        detector = create_detector(d.plugin, **detector_kwargs(d))
     return MissionContext(
         robot=robot, camera=camera, config=config, detector=detector,
         tracker_factory=tracker_factory or (lambda: create_tracker(t.tracker, **_tracker_options(t))),
@@ -98,7 +94,27 @@ def _map_layers(config: MissionConfig, start_pose) -> dict[str, Any]:
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 # a plugin whose models are not ONNX gets its own committed model when detector.model is left at its default
-PLUGIN_DEFAULT_MODELS = {"cascade": "models/person_lbp_cascade.xml"}
+# a plugin's own model and thresholds, used where the config leaves DetectorConfig's (the simulator YOLO's)
+PLUGIN_DEFAULTS: dict[str, dict[str, Any]] = {
+    "cascade": {"model": "models/person_lbp_cascade.xml"},
+    "blazepose_onnx": {"model": "models/person_blazepose.onnx", "conf_threshold": 0.5, "iou_threshold": 0.3},
+}
+
+
+def detector_kwargs(d: DetectorConfig, model: str | None = None, threads: int | None = None) -> dict[str, Any]:
+    """What the mission gives the detector plugin ``d.plugin``: the config's settings, the plugin's own
+    defaults where the config has DetectorConfig's, only the keys the plugin takes."""
+    own = PLUGIN_DEFAULTS.get(d.plugin, {})
+
+    def pick(key: str, value: Any) -> Any:
+        return own.get(key, value) if value == getattr(DetectorConfig, key) else value
+
+    offered = {"model_path": resolve_model_path(model or pick("model", d.model)),
+               "conf_threshold": pick("conf_threshold", d.conf_threshold),
+               "iou_threshold": pick("iou_threshold", d.iou_threshold),
+               "threads": d.threads if threads is None else threads, "providers": list(d.providers)}
+    accepted = set(detector_options(d.plugin))
+    return {k: v for k, v in offered.items() if k in accepted}
 
 
 def resolve_model_path(path: str) -> str:
