@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 RUN_DIR ?= runs/square
 SCENARIO ?= square
 
-.PHONY: run test test-quick scenarios bench experiment-tmf experiment-tmf-checks experiment-tmf-trials lint install install-test clean
+.PHONY: run test test-quick scenarios evaluate bench experiment-tmf experiment-tmf-checks experiment-tmf-trials lint install install-test clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -52,6 +52,21 @@ scenarios: install
 	@for s in $(SCENARIO_RUNS); do \
 		$(BIN)/target-tracker run $$s --headless --quiet --report runs/scenarios/$$s.json || exit 1; done
 	$(BIN)/target-tracker run tmf_two_robots --headless --quiet --max-ticks 150 --report runs/scenarios/tmf_two_robots.json
+
+# Issue 21's goals: EVAL_N generated scenarios per family, from a seed no tuning used, each run whole on both
+# cores (a 40 s scenario takes about 30 s of one core: some 50 min for the 200); runs/eval/report.json (rows,
+# families, goals) and runs/eval/families.png. `target-tracker evaluate runs/eval/*` prints the table.
+EVAL_SEED ?= 2027
+EVAL_N ?= 40
+EVAL_FAMILIES := open cluttered occluded crowd walking
+evaluate: install
+	@rm -rf runs/eval && mkdir -p runs/eval
+	@for f in $(EVAL_FAMILIES); do \
+		$(BIN)/target-tracker scenario generate --family $$f --n $(EVAL_N) --seed $(EVAL_SEED) --out runs/eval/$$f \
+		|| exit 1; done
+	$(BIN)/target-tracker evaluate $(addprefix runs/eval/,$(EVAL_FAMILIES)) --jobs 2 --json \
+		--plot runs/eval/families.png > runs/eval/report.json
+	@echo "wrote runs/eval/report.json and runs/eval/families.png"
 
 bench: install-test
 	$(BIN)/python -m bench.bench_render --json runs/bench/render.json

@@ -63,6 +63,17 @@ def _parser() -> argparse.ArgumentParser:
     val = sc_sub.add_parser("validate", help="check scenario files; one line per problem, exit status 2 if any")
     val.add_argument("files", nargs="+", help="scenario files or shipped scenario names")
     sc_sub.add_parser("list", help="list the shipped scenarios")
+    gen = sc_sub.add_parser("generate", help="write N valid scenario files of a generated family (issue 21)")
+    from sim_fixtures.scenario_families import FAMILIES
+
+    gen.add_argument("--family", required=True, choices=FAMILIES)
+    gen.add_argument("--n", type=int, required=True, metavar="N")
+    gen.add_argument("--seed", type=int, required=True, metavar="S")
+    gen.add_argument("--out", type=Path, required=True, metavar="DIR")
+    from app.evaluate_command import add_arguments as add_evaluate_arguments
+
+    add_evaluate_arguments(sub.add_parser("evaluate", help="run the mission on many scenarios; metrics per family "
+                                                           "against the goals"))
 
     ds = sub.add_parser("dataset", help="render a synthetic detection dataset in the YOLO layout")
     ds.add_argument("--out", type=Path, required=True, metavar="DIR")
@@ -137,6 +148,14 @@ def _validate(files: Sequence[str]) -> int:
         else:
             print(f"{path}: ok")
     return 2 if bad else 0
+
+
+def _generate(args: argparse.Namespace) -> int:
+    from sim_fixtures.scenario_families import write
+
+    paths = write(args.family, args.n, args.seed, args.out)
+    print(f"wrote {len(paths)} {args.family} scenarios (seed {args.seed}) to {args.out}")
+    return 0
 
 
 def _scenario_list() -> int:
@@ -325,7 +344,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "scenario":
+            if args.action == "generate":
+                return _generate(args)
             return _validate(args.files) if args.action == "validate" else _scenario_list()
+        if args.command == "evaluate":
+            from app.evaluate_command import run as run_evaluate
+
+            return run_evaluate(args)
         if args.command == "sim":
             return _sim(args)
         if args.command == "recording":
