@@ -80,6 +80,7 @@ bench: install-test
 	$(BIN)/python -m bench.bench_stereo_depth --json runs/bench/stereo_depth.json
 	$(BIN)/python -m bench.bench_ring_centre --json runs/bench/ring_centre.json
 	$(BIN)/python -m bench.bench_rig_loop --json runs/bench/rig_loop.json
+	$(BIN)/python -m bench.bench_ros2 --json runs/bench/ros2.json
 	$(BIN)/target-tracker detector eval --model models/rgb_detector.onnx --data runs/datasets/rgb_test --threads 1
 	$(BIN)/target-tracker detector eval --model models/thermal_detector.onnx --data runs/datasets/thermal_test --threads 1
 	$(BIN)/target-tracker detector eval --detector thermal_blob --data runs/datasets/thermal_test
