@@ -1,7 +1,8 @@
 """``target-tracker detect SOURCE``: one detector plugin alone on an image, a folder of images or a video.
 
 Users check this way that their model sees their target in their own footage, before a mission depends on it:
-the same plugin, model and options the mission would build (``[mission.detector]``'s defaults), nothing else.
+the same plugin, model and options a real rig's mission would build (``blazepose_onnx`` unless ``--detector``
+or ``--model`` says otherwise), nothing else.
 """
 
 from __future__ import annotations
@@ -22,8 +23,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from app.config import DetectorConfig
 
     p.add_argument("source", help="an image file, a folder of images (name order) or a video file")
-    p.add_argument("--detector", default=DetectorConfig.plugin, metavar="NAME",
-                   help=f"detector plugin (default {DetectorConfig.plugin}; see perception.detectors.registry)")
+    from app.rig import REAL_PERSON_DETECTOR
+
+    real = REAL_PERSON_DETECTOR["plugin"]
+    p.add_argument("--detector", metavar="NAME",
+                   help=f"detector plugin (default {real}, a real rig's person detector; {DetectorConfig.plugin} "
+                        "with --model; see perception.detectors.registry)")
     p.add_argument("--model", metavar="FILE", help="model file (default: the mission's default for the plugin)")
     p.add_argument("--threads", type=int, default=DetectorConfig.threads, metavar="N", help="inference threads")
     p.add_argument("--json", action="store_true", help='one JSON line per frame: {"frame": k, "boxes": [...]}')
@@ -76,6 +81,14 @@ def _as_uint8(image: np.ndarray) -> np.ndarray:
     return image[..., :3] if image.ndim == 3 and image.shape[2] == 4 else image
 
 
+def default_detector(model: str | None) -> str:
+    """A real rig's person detector, or, for a model of the user's own, the YOLO plugin that reads it."""
+    from app.config import DetectorConfig
+    from app.rig import REAL_PERSON_DETECTOR
+
+    return DetectorConfig.plugin if model else REAL_PERSON_DETECTOR["plugin"]
+
+
 def build_detector(name: str, model: str | None, threads: int) -> Any:
     """The plugin as the mission builds it: the mission's default model and thresholds for the plugin unless
     a model is given."""
@@ -92,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
     from perception.detectors.base import DetectorError
 
     try:
+        args.detector = args.detector or default_detector(args.model)
         detector = build_detector(args.detector, args.model, args.threads)
         total = n = 0
         for n, image in enumerate(frames(args.source), start=1):

@@ -210,6 +210,23 @@ def _build_detector(detector_or_model_path: Any, detector: str, threads: int,
     return detector_or_model_path, str(model) if model is not None else type(detector_or_model_path).__name__
 
 
+def _groups(data_dir: Path, images: list[Path]) -> dict[str, list[int]]:
+    """Image indices by source, from the dataset's ``index.json`` (items with ``id`` and ``source``); {} without."""
+    index = data_dir / "index.json"
+    if not index.is_file():
+        return {}
+    try:
+        items = json.loads(index.read_text()).get("items", [])
+        source = {str(it["id"]): str(it["source"]) for it in items}
+    except (ValueError, KeyError, TypeError, AttributeError):
+        return {}
+    out: dict[str, list[int]] = {}
+    for i, path in enumerate(images):
+        if path.stem in source:
+            out.setdefault(source[path.stem], []).append(i)
+    return out
+
+
 def _class_mapping(det_names: tuple[str, ...], names: tuple[str, ...]) -> dict[int, int] | None:
     """Detector class id -> dataset class id by name; None when the ids are the same."""
     if not det_names or det_names[: len(names)] == names:
@@ -271,6 +288,10 @@ def evaluate_dataset(detector_or_model_path: Any, data_dir: str | Path, split: s
             dets.append(ImageDetections(np.array(boxes, dtype=np.float64).reshape(-1, 4),
                                         np.array(scores, dtype=np.float64), np.array(classes, dtype=np.int64)))
     result = evaluate(dets, truths, names, conf_threshold=conf_threshold)
+    groups = _groups(Path(data_dir), images)
+    if groups:  # a dataset that says where each image came from (the real check set): each source alone
+        result["by_source"] = {g: evaluate([dets[i] for i in idx], [truths[i] for i in idx], names,
+                                           conf_threshold=conf_threshold) for g, idx in groups.items()}
     lat = np.array(latencies)
     result.update({
         "latency_ms_median": float(np.median(lat)),
@@ -327,6 +348,21 @@ def format_table(result: dict) -> str:
                      f"{m['n_gt']:>7d}{m['n_det']:>7d}")
     lines.append(f"{'all':<14}{result['map50']:>8.3f}{result['map50_95']:>9.3f}{result['precision']:>8.3f}"
                  f"{result['recall']:>8.3f}")
+    fr = result.get("frames")
+    if fr:
+        alarms = ", ".join(f"{n} on {v:.1%} of {fr['frames_without'][n]} frames without one"
+                           for n, v in fr["false_alarm"].items())
+        mixed = ", ".join(f"{k} on {v:.1%} of {fr['frames_with'][k.split('->')[0]]} frames" for k, v in
+                          fr["confused"].items() if fr["frames_with"][k.split("->")[0]])
+        lines.append(f"false boxes: {alarms}" + (f"; confused: {mixed}" if mixed else ""))
+    for g, r in result.get("by_source", {}).items():
+        frames = r["frames"]
+        person = r["per_class"].get("person")
+        if person is None:
+            continue
+        lines.append(f"  {g:<12} {frames['frames_with'].get('person', 0):>4} frames with people: recall "
+                     f"{person['recall']:.3f}, AP50 {person['ap50']:.3f}; {frames['frames_without'].get('person', 0)}"
+                     f" without: person box on {frames['false_alarm'].get('person', 0.0):.1%}")
     lines.append(f"precision/recall at conf {result['conf_threshold']}; latency per image: median "
                  f"{result['latency_ms_median']:.2f} ms, p95 {result['latency_ms_p95']:.2f} ms"
                  + (f" on {result['provider']}" if result.get("provider") else ""))

@@ -417,6 +417,8 @@ def _mission(raw: Any, rig_name: str, rate_hz: float | None, cameras: list[Camer
     if cameras:
         defaults["camera"] = image_names(cameras[0])[0]
     merged = _merge(defaults, raw or {})
+    if isinstance(merged.get("detector"), dict):
+        merged["detector"] = {**real_detector(merged, cameras), **merged["detector"]}
     if drive is not None:  # the rig's [drive] limits are what app.safety enforces (mission.drive)
         merged = _merge(merged, {"drive": {k: getattr(drive, k) for k in DRIVE_KEYS[1:]}})
     try:
@@ -436,6 +438,27 @@ def _mission(raw: Any, rig_name: str, rate_hz: float | None, cameras: list[Camer
                                         max_yaw_rate_rps=min(f.max_yaw_rate_rps, drive.max_angular_rps)),
         recovery=dataclasses.replace(r, search_yaw_rate_rps=min(r.search_yaw_rate_rps, drive.max_angular_rps)),
         avoid=dataclasses.replace(a, back_off_speed_mps=min(a.back_off_speed_mps, drive.max_linear_mps)))
+
+
+# On real images the simulator's YOLO finds few people (person AP@0.5 0.07 on the real check set's held-out
+# part) and calls them robots; BlazePose, trained on real photographs, finds them (0.995) with no false box on
+# frames without people at its default threshold (README, "Detection on real images"). It has one class, so a
+# rig whose target is a robot keeps the YOLO, and a thermal camera the thermal model.
+REAL_PERSON_DETECTOR = {"plugin": "blazepose_onnx"}
+REAL_THERMAL_DETECTOR = {"model": "models/thermal_detector.onnx"}
+THERMAL_KINDS = ("thermal_y16",)
+
+
+def real_detector(merged: dict[str, Any], cameras: list[CameraSpec]) -> dict[str, Any]:
+    """The detector a rig gets when its [mission.detector] names neither a plugin nor a model."""
+    det = merged.get("detector") or {}
+    if not isinstance(det, dict) or "plugin" in det or "model" in det:
+        return {}
+    tracking = next((c for c in cameras if merged.get("camera") in image_names(c)), None)
+    thermal = tracking is not None and (tracking.kind in THERMAL_KINDS or bool(tracking.options.get("grey")))
+    if thermal:
+        return dict(REAL_THERMAL_DETECTOR)
+    return dict(REAL_PERSON_DETECTOR) if det.get("target_class", "person") == "person" else {}
 
 
 def _non_finite(raw: dict[str, Any], prefix: str = "") -> list[tuple[str, float]]:

@@ -97,7 +97,7 @@ PROJECT_ROOT = Path(__file__).resolve().parent.parent
 # a plugin's own model and thresholds, used where the config leaves DetectorConfig's (the simulator YOLO's)
 PLUGIN_DEFAULTS: dict[str, dict[str, Any]] = {
     "cascade": {"model": "models/person_lbp_cascade.xml"},
-    "blazepose_onnx": {"model": "models/person_blazepose.onnx", "conf_threshold": 0.5, "iou_threshold": 0.3},
+    "blazepose_onnx": {"model": "models/person_blazepose.onnx", "conf_threshold": 0.75, "iou_threshold": 0.3},
 }
 
 

@@ -41,6 +41,19 @@ def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.where(union > 0, inter / np.where(union > 0, union, 1), 0.0)
 
 
+def box_overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Pairwise intersection over the smaller box's area, (N, M): 1 when one box lies inside the other."""
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 4)
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
+    lt = np.maximum(a[:, None, :2], b[None, :, :2])
+    rb = np.minimum(a[:, None, 2:], b[None, :, 2:])
+    inter = np.prod(np.clip(rb - lt, 0, None), axis=2)
+    area_a = np.prod(np.clip(a[:, 2:] - a[:, :2], 0, None), axis=1)
+    area_b = np.prod(np.clip(b[:, 2:] - b[:, :2], 0, None), axis=1)
+    small = np.minimum(area_a[:, None], area_b[None, :])
+    return np.where(small > 0, inter / np.where(small > 0, small, 1), 0.0)
+
+
 def _match(det: ImageDetections, gt: ImageTruth, cls: int, iou_thr: np.ndarray
            ) -> tuple[np.ndarray, np.ndarray, int]:
     """Greedy matching by descending score; returns scores, true-positive flags (D, T) and the GT count."""
@@ -120,4 +133,35 @@ def evaluate(dets: list[ImageDetections], truths: list[ImageTruth], class_names:
 
     return {"map50": mean("ap50"), "map50_95": mean("ap50_95"), "precision": mean("precision"),
             "recall": mean("recall"), "per_class": per_class, "images": len(truths),
-            "conf_threshold": conf_threshold}
+            "conf_threshold": conf_threshold, "frames": frame_rates(dets, truths, class_names, conf_threshold)}
+
+
+def frame_rates(dets: list[ImageDetections], truths: list[ImageTruth], class_names: list[str] | tuple[str, ...],
+                conf_threshold: float, confusion_overlap: float = 0.5) -> dict:
+    """What a robot notices frame by frame, at the operating threshold: per class, the share of the frames
+    without that class in which it is boxed anyway (``false_alarm``), and per pair "a->b" the share of the
+    frames showing an ``a`` in which a ``b`` box lies on one (covering at least ``confusion_overlap`` of the
+    smaller of the two: a real person, or part of one, called a robot). Shares are of the frames that
+    qualify (counted in ``frames_without`` and ``frames_with``)."""
+    false_alarm, without, with_, confused = {}, {}, {}, {}
+    for c, name in enumerate(class_names):
+        n_without = hits = 0
+        for d, g in zip(dets, truths, strict=True):
+            if np.any(g.classes == c):
+                continue
+            n_without += 1
+            hits += bool(np.any((d.classes == c) & (d.scores >= conf_threshold)))
+        without[name] = n_without
+        false_alarm[name] = hits / n_without if n_without else 0.0
+    for a, name_a in enumerate(class_names):
+        frames_a = [(d, g) for d, g in zip(dets, truths, strict=True) if np.any(g.classes == a)]
+        with_[name_a] = len(frames_a)
+        for b, name_b in enumerate(class_names):
+            if a == b or not frames_a:
+                continue
+            n = 0
+            for d, g in frames_a:
+                boxes = d.boxes[(d.classes == b) & (d.scores >= conf_threshold)]
+                n += bool(len(boxes) and np.any(box_overlap(boxes, g.boxes[g.classes == a]) >= confusion_overlap))
+            confused[f"{name_a}->{name_b}"] = n / len(frames_a)
+    return {"false_alarm": false_alarm, "confused": confused, "frames_without": without, "frames_with": with_}

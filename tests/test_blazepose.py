@@ -229,9 +229,11 @@ def test_astronaut_is_a_person(detector) -> None:
 
 
 def test_two_people_side_by_side_give_two_boxes(detector) -> None:
+    """Every person above the threshold is kept (the mirrored copy scores 0.56, under the default 0.75)."""
     skdata = pytest.importorskip("skimage.data")
     a = bgr(skdata.astronaut())
-    dets = detector.detect(np.ascontiguousarray(np.concatenate([a, a[:, ::-1]], axis=1)))
+    low = BlazePoseDetector(MODEL, conf_threshold=0.5, threads=1, providers=["CPUExecutionProvider"])
+    dets = low.detect(np.ascontiguousarray(np.concatenate([a, a[:, ::-1]], axis=1)))
     x1, y1, x2, y2 = ASTRONAUT_PERSON
     assert len(dets) == 2  # MediaPipe would keep one
     assert best_iou(dets, ASTRONAUT_PERSON) >= 0.5 and best_iou(dets, (1024 - x2, y1, 1024 - x1, y2)) >= 0.5

@@ -230,3 +230,26 @@ def test_bad_input_exits_2_without_a_traceback(dataset, tmp_path, capsys, argv, 
     assert run(parse(argv)) == 2
     captured = capsys.readouterr()
     assert message in captured.err and "Traceback" not in captured.err and captured.out == ""
+
+
+def test_frame_rates_count_false_boxes_and_confusions_per_frame() -> None:
+    """Four frames: a person boxed right; a person also boxed as a robot (a box inside theirs); nobody, with
+    a person box at 0.9 and one under the threshold; nobody, nothing."""
+    from perception.detection_metrics import ImageDetections, ImageTruth, frame_rates
+
+    def dets(*rows):
+        a = np.array(rows, dtype=np.float64).reshape(-1, 6)
+        return ImageDetections(a[:, :4], a[:, 4], a[:, 5].astype(np.int64))
+
+    def truth(*boxes):
+        b = np.array(boxes, dtype=np.float64).reshape(-1, 4)
+        return ImageTruth(b, np.zeros(len(b), np.int64))
+
+    person = (10, 10, 50, 110)
+    frames = [dets((*person, 0.9, 0)), dets((*person, 0.9, 0), (20, 20, 40, 60, 0.8, 1)),
+              dets((60, 10, 90, 90, 0.9, 0), (0, 0, 5, 5, 0.2, 0)), dets()]
+    truths = [truth(person), truth(person), truth(), truth()]
+    r = frame_rates(frames, truths, ("person", "robot"), conf_threshold=0.5)
+    assert r["frames_without"] == {"person": 2, "robot": 4} and r["frames_with"] == {"person": 2, "robot": 0}
+    assert r["false_alarm"] == {"person": 0.5, "robot": 0.25}
+    assert r["confused"] == {"person->robot": 0.5}

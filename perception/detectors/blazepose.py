@@ -155,12 +155,17 @@ def body_boxes(keypoints: np.ndarray, boxes: np.ndarray) -> tuple[np.ndarray, np
     return out, ok
 
 
+# the lowest threshold at which the real check set's tuning split (datasets/real_check, val) has a person box on
+# at most 5 % of its frames without people: 1.7 % there, and recall 0.77 (MediaPipe's own 0.5: 55 %, 0.90)
+DEFAULT_CONF = 0.75
+
+
 class BlazePoseDetector:
     """BlazePose behind the :class:`~perception.detectors.base.Detector` interface: one class, ``person``."""
 
     names = ("person",)
 
-    def __init__(self, model_path: str | Path = DEFAULT_MODEL, conf_threshold: float = 0.5,
+    def __init__(self, model_path: str | Path = DEFAULT_MODEL, conf_threshold: float = DEFAULT_CONF,
                  iou_threshold: float = 0.3, threads: int = 1, providers: Sequence[str] = DEFAULT_PROVIDERS,
                  max_detections: int = 10) -> None:
         self.conf_threshold = check_fraction("conf_threshold", conf_threshold)
