@@ -46,7 +46,9 @@ class TrackingConfig:
     fail_limit: int = 2  # consecutive failed checks before the track is declared wrong
     verify_period: int = 1  # verify every N frames
     confirm_every: int = 10  # run the detector every N frames while tracking
-    appearance_min: float = 0.45  # measured: true target 0.57-0.92, bystander 0.07-0.33
+    # measured: simulator, true target 0.57-0.92, bystander 0.07-0.33; real footage (the real check set's
+    # tuning split), the same person 0.43 and up on 95 % of frame pairs, other people at most 0.26
+    appearance_min: float = 0.4
     gate_m: float = 1.2  # ... and lie this close to where the target filter predicts it
     resize_ratio: float = 0.2  # re-initialise KCF when the detection's size differs by more than this
 

@@ -234,11 +234,14 @@ class AppearanceModel:
 
     Measured on simulator frames (learnt on the first frame, updated on every later one): two people
     in red and blue shirts, the target scores 0.57-0.92 and the bystander 0.07-0.31; two robots of
-    the same kind (red and grey), 0.57-0.82 against 0.13-0.33. ``threshold = 0.45`` sits between.
+    the same kind (red and grey), 0.57-0.82 against 0.13-0.33. On real footage (the real check set's tuning
+    split: frame pairs of one person in a shot, and of different people) the same person scores 0.43 or more
+    on 95 % of pairs (median 0.77) and other people at most 0.26, so real colours are less saturated and a
+    real person's look varies more. ``threshold = 0.4`` sits between both.
     The pHash part alone hardly separates two people (0.56 against 0.62), so it weighs 0.2.
     """
 
-    def __init__(self, rate: float = 0.05, threshold: float = 0.45, inner: float = 0.6,
+    def __init__(self, rate: float = 0.05, threshold: float = 0.4, inner: float = 0.6,
                  hue_bins: int = 30, sat_bins: int = 32, hist_weight: float = 0.8) -> None:
         for field, v, lo, lo_open in (("rate", rate, 0.0, False), ("threshold", threshold, 0.0, False),
                                       ("inner", inner, 0.0, True), ("hist_weight", hist_weight, 0.0, False)):
