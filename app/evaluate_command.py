@@ -13,11 +13,14 @@ Per scenario, from the run's report and its per-tick trace lines (simulator trut
 
     coverage          share of ticks with a target estimate (the report's estimate_coverage)
     rmse_m            the estimate's RMSE against the truth (Luo eq. 7, the report's)
-    collisions        contacts begun (walls, obstacles, people, robots: the report's), and with what
+    collisions        contacts begun (walls, obstacles, people, robots: the report's), and with what;
+                      walked_into: contacts with a body that closed on the robot faster than the robot on it (over
+                      the 0.2 s before), as scripted bystanders do, who never step aside; robot_collisions the rest
     time_lost_s       seconds in the recovery modes: going_to_last_known, searching, lost
     reacq_max_s       the longest reacquisition delay: the target back in view until tracked (the report's)
-    avoid_free_s      seconds in mode "avoiding" while the corridor was free (below); avoid_free_stop_s the part
-                      of it stopped, backing off or turning away (the escalation), not only slowing and steering
+    avoid_free_s      seconds in mode "avoiding" while the corridor was free (below), each tick judged on its own;
+                      avoid_free_stop_s the part of it stopped, backing off or turning away (the escalation), not
+                      only slowing and steering; avoid_free_starts the avoidance spells that began with it free
     standoff_share    share of ticks the true range to the target lies within follow.standoff_m +- STANDOFF_BAND_M
     unseen_in_view_s  seconds the target was in view (truth: >= 30 % of it visible) but not tracked
                       (target_status neither tracking nor reacquiring)
@@ -55,8 +58,9 @@ FREE_MARGIN_M = 0.5  # "nothing within 0.5 m of the robot's corridor"
 STANDOFF_BAND_M = 0.4  # the Follow behaviour calls a target beyond standoff_m + 0.4 "approaching"
 LOST_MODES = ("going_to_last_known", "searching", "lost")
 TRACKED = ("tracking", "reacquiring")
-METRICS = ("coverage", "rmse_m", "collisions", "time_lost_s", "reacq_max_s", "avoid_free_s", "avoid_free_stop_s",
-           "standoff_share", "unseen_in_view_s", "on_true_target")
+COLLISION_GOAL_COUNTS_WALKED_INTO = True  # the issue's "no collision": also where a scripted body walked into it
+METRICS = ("coverage", "rmse_m", "collisions", "robot_collisions", "time_lost_s", "reacq_max_s", "avoid_free_s",
+           "avoid_free_stop_s", "avoid_free_starts", "standoff_share", "unseen_in_view_s", "on_true_target")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -137,6 +141,32 @@ class _Lines:
         pass
 
 
+def contacts(lines: list[dict[str, Any]], window: int = 3) -> tuple[int, int]:
+    """Contacts begun with each thing, and how many of them a body made, closing on the robot faster than the robot
+    closed on it over the ``window`` ticks before."""
+    begun = walked = 0
+    for i, ln in enumerate(lines):
+        before = set(lines[i - 1].get("collisions") or []) if i else set()
+        for name in sorted(set(ln.get("collisions") or []) - before):
+            begun += 1
+            j = max(0, i - window)
+
+            def body(line: dict[str, Any], name: str = name) -> Any:
+                return line.get("target_gt") if name == "target" else \
+                    (line.get("others_gt") or {}).get(name.removeprefix("robot:"))
+
+            b1, b0, r1, r0 = body(ln), body(lines[j]), ln.get("robot_pose_gt"), lines[j].get("robot_pose_gt")
+            span = ln["t"] - lines[j]["t"]
+            if None in (b1, b0, r1, r0) or span <= 0:
+                continue
+            u = np.subtract(b1, r1[:2])
+            u = u / max(float(np.hypot(*u)), 1e-9)
+            robot_in = float(np.subtract(r1[:2], r0[:2]) @ u) / span
+            body_in = -float(np.subtract(b1, b0) @ u) / span
+            walked += body_in > robot_in
+    return begun, walked
+
+
 def evaluate_file(path: str, max_ticks: int | None = None, config_path: str | None = None) -> dict[str, Any]:
     """Run the mission on one scenario file and measure it: a row (see the module's docstring)."""
     import time
@@ -167,14 +197,16 @@ def measure(scenario: Scenario, config: Any, report: dict[str, Any], lines: list
     rc = config.for_robot(robot.name)
     length, radii = braking_distance(rc, dt), _radii(scenario)
     avoid_free = avoid_free_stop = standoff = unseen = 0
+    free_ticks: set[int] = set()
     on_target = with_est = 0
     crowd = bool(scenario.bystanders)
-    for ln in lines:
+    for i, ln in enumerate(lines):
         pose, gt = ln.get("robot_pose_gt"), ln.get("target_gt")
         if ln["mode"] == "avoiding" and pose is not None:
             bodies = {**(ln.get("others_gt") or {}), **({"target": gt} if gt is not None else {})}
             if corridor_free(pose, length, robot.radius_m, scenario, bodies, radii):
                 avoid_free += 1
+                free_ticks.add(i)
                 avoid_free_stop += ln["avoid"].startswith("avoiding:")
         if pose is not None and gt is not None and abs(math.dist(pose[:2], gt) - rc.follow.standoff_m) \
                 <= STANDOFF_BAND_M:
@@ -186,6 +218,9 @@ def measure(scenario: Scenario, config: Any, report: dict[str, Any], lines: list
             d = math.dist(est, gt)
             on_target += all(d < math.dist(est, p) for p in (ln.get("others_gt") or {}).values())
     n = len(lines)
+    starts = sum(1 for i, ln in enumerate(lines) if ln["mode"] == "avoiding"
+                 and (i == 0 or lines[i - 1]["mode"] != "avoiding") and i in free_ticks)
+    begun, walked = contacts(lines)
     delays = report.get("reacquisition_delays_s") or []
     hit = sorted({c for ln in lines for c in (ln.get("collisions") or [])})
     return {
@@ -193,10 +228,12 @@ def measure(scenario: Scenario, config: Any, report: dict[str, Any], lines: list
         "coverage": round(float(report["estimate_coverage"]), 4),
         "rmse_m": None if report.get("rmse_m") is None else round(float(report["rmse_m"]), 4),
         "collisions": int(report.get("collisions", 0)), "collided_with": hit,
+        "robot_collisions": begun - walked, "walked_into": walked,
         "time_lost_s": round(sum(ln["mode"] in LOST_MODES for ln in lines) * dt, 3),
         "reacquisitions": len(delays), "reacq_max_s": round(max(delays), 3) if delays else None,
         "avoiding_s": round(sum(ln["mode"] == "avoiding" for ln in lines) * dt, 3),
         "avoid_free_s": round(avoid_free * dt, 3), "avoid_free_stop_s": round(avoid_free_stop * dt, 3),
+        "avoid_free_starts": starts,
         "standoff_share": round(standoff / n, 4) if n else None,
         "unseen_in_view_s": round(unseen * dt, 3),
         "on_true_target": round(on_target / with_est, 4) if with_est else None, "on_true_target_n": with_est,
@@ -212,7 +249,8 @@ def row_goals(row: dict[str, Any]) -> dict[str, bool | None]:
     if "error" in row:
         return {"coverage": False, "collisions": False, "avoid_free": False, "on_target": False}
     ot = row.get("on_true_target")
-    return {"coverage": row["coverage"] >= COVERAGE_GOAL, "collisions": row["collisions"] == 0,
+    hits = row["collisions"] if COLLISION_GOAL_COUNTS_WALKED_INTO else row["robot_collisions"]
+    return {"coverage": row["coverage"] >= COVERAGE_GOAL, "collisions": hits == 0,
             "avoid_free": row["avoid_free_s"] == 0,
             "on_target": None if row["family"] != "crowd" or ot is None else ot >= ON_TARGET_GOAL}
 
@@ -237,6 +275,7 @@ def summarise_family(rows: list[dict[str, Any]], family: str) -> dict[str, Any]:
         "coverage_share": sum(r["coverage"] >= COVERAGE_GOAL for r in ok) / len(rows) if rows else None,
         "rmse_median_m": None if rmse is None else rmse["median"],
         "with_collisions": len(rows) - sum(bool(row_goals(r)["collisions"]) for r in rows),
+        "with_robot_collisions": sum(r.get("robot_collisions", 1) > 0 for r in rows),
         "with_avoid_free": len(rows) - sum(bool(row_goals(r)["avoid_free"]) for r in rows),
         "on_true_target_pooled": round(pooled / pooled_n, 4) if pooled_n else None,
     }
@@ -261,6 +300,7 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return {
         "goals": {"coverage": COVERAGE_GOAL, "coverage_share": COVERAGE_SHARE_GOAL,
                   "rmse_median_m": RMSE_MEDIAN_GOAL_M, "collisions": 0, "avoid_free_s": 0,
+                  "collisions_count_walked_into": COLLISION_GOAL_COUNTS_WALKED_INTO,
                   "crowd_on_true_target": ON_TARGET_GOAL, "free_margin_m": FREE_MARGIN_M,
                   "standoff_band_m": STANDOFF_BAND_M},
         "scenarios": rows,
@@ -326,16 +366,17 @@ def _yes(v: bool | None) -> str:
 
 
 def print_table(result: dict[str, Any]) -> None:
-    head = (f"{'scenario':24s} {'cover':>5s} {'rmse':>6s} {'coll':>4s} {'lost_s':>6s} {'reacq':>5s} "
-            f"{'avfree':>6s} {'stop':>5s} {'band':>5s} {'unseen':>6s} {'ontgt':>5s} pass")
+    head = (f"{'scenario':24s} {'cover':>5s} {'rmse':>6s} {'coll':>4s} {'walk':>4s} {'lost_s':>6s} {'reacq':>5s} "
+            f"{'avfree':>6s} {'stop':>5s} {'start':>5s} {'band':>5s} {'unseen':>6s} {'ontgt':>5s} pass")
     print(head)
     for r in result["scenarios"]:
         if "error" in r:
             print(f"{r['scenario']:24s} ERROR {r['error']}")
             continue
         print(f"{r['scenario']:24s} {r['coverage']:5.2f} {_f(r['rmse_m'], '6.3f'):>6s} {r['collisions']:4d} "
-              f"{r['time_lost_s']:6.1f} {_f(r['reacq_max_s'], '5.1f'):>5s} {r['avoid_free_s']:6.1f} "
-              f"{r['avoid_free_stop_s']:5.1f} {r['standoff_share']:5.2f} {r['unseen_in_view_s']:6.1f} "
+              f"{r['walked_into']:4d} {r['time_lost_s']:6.1f} {_f(r['reacq_max_s'], '5.1f'):>5s} "
+              f"{r['avoid_free_s']:6.1f} {r['avoid_free_stop_s']:5.1f} {r['avoid_free_starts']:5d} "
+              f"{r['standoff_share']:5.2f} {r['unseen_in_view_s']:6.1f} "
               f"{_f(r['on_true_target'], '5.2f'):>5s} {'yes' if r['pass'] else 'NO'}")
     labels = {"coverage": "coverage", "rmse_m": "RMSE m", "time_lost_s": "lost s", "reacq_max_s": "reacq max s",
               "avoid_free_s": "avoid free s", "standoff_share": "in band", "unseen_in_view_s": "unseen s",
@@ -353,7 +394,8 @@ def print_table(result: dict[str, Any]) -> None:
         cs = "-" if g["coverage_share"] is None else f"{100 * g['coverage_share']:.0f}%"
         print(f"  coverage >= {COVERAGE_GOAL} on {cs} of scenarios (goal {100 * COVERAGE_SHARE_GOAL:.0f}%): "
               f"{_yes(p['coverage'])}; median RMSE {_f(g['rmse_median_m'], '.3f')} m (goal "
-              f"{RMSE_MEDIAN_GOAL_M}): {_yes(p['rmse'])}; with collisions {g['with_collisions']}: "
+              f"{RMSE_MEDIAN_GOAL_M}): {_yes(p['rmse'])}; with collisions {g['with_collisions']} "
+              f"({g['with_robot_collisions']} not only walked into): "
               f"{_yes(p['collisions'])}; avoiding with a free corridor {g['with_avoid_free']}: {_yes(p['avoid_free'])}"
               + ("" if p["on_target"] is None else
                  f"; on the true target {_f(g['on_true_target_pooled'], '.3f')} (goal {ON_TARGET_GOAL}): "

@@ -14,6 +14,7 @@ from app.evaluate_command import (
     FREE_MARGIN_M,
     METRICS,
     braking_distance,
+    contacts,
     corridor_free,
     evaluate,
     measure,
@@ -146,13 +147,26 @@ def test_measure_counts_each_metric_from_truth() -> None:
     assert m["unseen_in_view_s"] == pytest.approx(0.1) and m["time_lost_s"] == pytest.approx(0.1)
     assert m["on_true_target"] == pytest.approx(3 / 4) and m["on_true_target_n"] == 4
     assert m["reacq_max_s"] == 0.5 and m["reacquisitions"] == 2
+    assert m["avoid_free_starts"] == 1  # the spell began free; the person came after
     assert math.isclose(m["coverage"], 0.8)
+
+
+def test_a_body_that_walks_into_a_standing_robot_is_told_from_the_robot_driving_into_one() -> None:
+    def tick(t: float, robot_x: float, body_x: float, hit: bool) -> dict:
+        return {**_line(t, "tracking", [robot_x, 5.0, 0.0], None, [9.0, 5.0], others={"bystander0": [body_x, 5.0]}),
+                "collisions": ["bystander0"] if hit else []}
+
+    walked = [tick(0.1 * k, 5.0, 6.0 - 0.1 * k, k == 6) for k in range(7)]  # the robot stands, the person comes
+    driven = [tick(0.1 * k, 5.0 + 0.05 * k, 5.75, k == 6) for k in range(7)]  # the robot drives at a person
+    wall = [{**tick(0.1 * k, 5.0, 9.0, False), "collisions": ["wall"] if k > 2 else []} for k in range(5)]
+    assert contacts(walked) == (1, 1) and contacts(driven) == (1, 0) and contacts(wall) == (1, 0)
 
 
 def _row(family: str, coverage: float, rmse: float, *, collisions: int = 0, free: float = 0.0,
          on: float | None = None) -> dict:
     return {"scenario": "x", "family": family, "coverage": coverage, "rmse_m": rmse, "collisions": collisions,
             "avoid_free_s": free, "on_true_target": on, "on_true_target_n": 0 if on is None else 100,
+            "robot_collisions": collisions, "avoid_free_starts": 0,
             **{k: 0.0 for k in ("time_lost_s", "reacq_max_s", "avoid_free_stop_s", "standoff_share",
                                 "unseen_in_view_s")}}
 
