@@ -33,6 +33,7 @@ TARGET_EVER_SEEN = "target/ever_seen"
 TARGET_LAST_SEEN_T = "target/last_seen_t"  # time of the last tick with a box
 TRACKER = "target/tracker"  # the locked tracker (perception.trackers), created at the first lock
 DETECTIONS = "target/detections"  # detections of this tick (list, possibly empty), or None when not run
+BODIES = "perception/bodies"  # every detection of this tick, any class (people and robots), or None when not run
 VERIFY = "target/verification"  # VerificationResult | None
 TARGET_WORLD = "target/world"  # WorldEstimate of this tick | None
 TARGET_DEPTH = "target/depth"  # DepthSample of the box this tick | None
@@ -52,7 +53,8 @@ CMD_VELOCITY = "cmd/velocity"  # (vx, vy, wz) body frame
 MODE = "mode"
 
 # what one frame says: a skipped frame clears these, so no behaviour acts on the last frame's box
-PER_FRAME = (TARGET_BOX, TARGET_SOURCE, DETECTIONS, VERIFY, TARGET_WORLD, TARGET_DEPTH, TARGET_RAY, TARGET_ESTIMATE)
+PER_FRAME = (TARGET_BOX, TARGET_SOURCE, DETECTIONS, BODIES, VERIFY, TARGET_WORLD, TARGET_DEPTH, TARGET_RAY,
+             TARGET_ESTIMATE)
 
 
 @dataclass

@@ -16,6 +16,7 @@ import numpy as np
 import py_trees
 
 from behaviours.context import (
+    BODIES,
     CLOCK,
     DETECTIONS,
     FRAME,
@@ -219,19 +220,22 @@ class ConfirmLock(MissionBehaviour):
     should be, never with a bystander."""
 
     READS = (FRAME, TARGET_BOX, ROBOT_POSE, TRACKER)
-    WRITES = (TARGET_BOX, TARGET_SOURCE, DETECTIONS)
+    WRITES = (TARGET_BOX, TARGET_SOURCE, DETECTIONS, BODIES)
 
     def update(self) -> Status:
         cfg = self.ctx.config.tracking
         frame, box = self.get(FRAME), self.get(TARGET_BOX)
         self.set(DETECTIONS, None)
+        self.set(BODIES, None)
         if frame.tick % cfg.confirm_every:
             return Status.SUCCESS
         img = frame.images[self.ctx.config.camera]
         with Stopwatch(self.ctx, "detect"):
-            dets = _class_detections(self.ctx, self.ctx.detector.detect(img))
+            found = self.ctx.detector.detect(img)
+        dets = _class_detections(self.ctx, found)
         self.ctx.counters.detector_runs += 1
         self.set(DETECTIONS, dets)
+        self.set(BODIES, found)
         if not dets:
             self.feedback_message = "confirm: no detection (keeping the track)"
             return Status.SUCCESS
@@ -266,16 +270,18 @@ class Acquire(MissionBehaviour):
     """Detect, choose the target among the detections, and (re-)initialise the tracker on it."""
 
     READS = (FRAME, CLOCK, ROBOT_POSE, TARGET_EVER_SEEN, TARGET_STATUS)
-    WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_LOCKED, DETECTIONS, TARGET_EVER_SEEN, TARGET_STATUS,
+    WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_LOCKED, DETECTIONS, BODIES, TARGET_EVER_SEEN, TARGET_STATUS,
               TARGET_LAST_SEEN_T, TRACKER)
 
     def update(self) -> Status:
         frame = self.get(FRAME)
         img = frame.images[self.ctx.config.camera]
         with Stopwatch(self.ctx, "detect"):
-            dets = _class_detections(self.ctx, self.ctx.detector.detect(img))
+            found = self.ctx.detector.detect(img)
+        dets = _class_detections(self.ctx, found)
         self.ctx.counters.detector_runs += 1
         self.set(DETECTIONS, dets)
+        self.set(BODIES, found)
         ever = self.get(TARGET_EVER_SEEN, False)
         if ever:
             dets = [d for d in dets if self.ctx.appearance.matches(img, d.box)
@@ -382,7 +388,7 @@ class MapObstacles(MissionBehaviour):
     through are forgotten (someone who walked away, a body no detector boxed).
     """
 
-    READS = (FRAME, TARGET_BOX, ROBOT_POSE, TARGET_DEPTH, DETECTIONS)
+    READS = (FRAME, TARGET_BOX, ROBOT_POSE, TARGET_DEPTH, BODIES)
     WRITES = (FREE_SPACE, OBSTACLE_MEMORY)  # adds to the memory
 
     BODY_BOXES_S = 0.5  # a detector's boxes stand for the bodies this long after it ran (it runs every few frames)
@@ -394,8 +400,9 @@ class MapObstacles(MissionBehaviour):
         self.bodies_t = -math.inf
 
     def body_boxes(self, t: float, target_box) -> list[tuple[float, float, float, float]]:
-        """The boxes of every body in view: this tick's detections, or the last run's (grown), and the target."""
-        dets = self.get(DETECTIONS)
+        """The boxes of every body in view (people and robots, whatever the target's class): this tick's
+        detections, or the last run's (grown), and the target."""
+        dets = self.get(BODIES)
         if dets is not None:
             self.bodies, self.bodies_t = [tuple(d.box) for d in dets], t
         boxes = []

@@ -12,7 +12,7 @@ import pytest
 from py_trees.common import Status
 
 from behaviours.context import (
-    DETECTIONS,
+    BODIES,
     FRAME,
     FREE_SPACE,
     MAP_GRID,
@@ -141,10 +141,10 @@ def _remembered_near(ctx, xy, radius=0.3) -> int:
     return int(np.count_nonzero(np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1]) < radius))
 
 
-def _detection(box):
+def _detection(box, class_name: str = "person"):
     from perception.detectors.base import Detection
 
-    return Detection(box, 0.9, 0, "person")
+    return Detection(box, 0.9, 0 if class_name == "person" else 1, class_name)
 
 
 def test_people_are_obstacles_now_but_never_remembered(make_ctx) -> None:
@@ -154,25 +154,35 @@ def test_people_are_obstacles_now_but_never_remembered(make_ctx) -> None:
     for target_box, dets in ((None, [_detection(TARGET_BOX_PX)]), (TARGET_BOX_PX, [])):
         ctx, node, bb = _obstacles(make_ctx)
         bb.write(**{FRAME: bundle(depth=_depth(person=True)), TARGET_BOX: target_box, TARGET_DEPTH: None,
-                    DETECTIONS: dets})
+                    BODIES: dets})
         tick(node)
         assert _sectors(bb[FREE_SPACE], -24, -17).min() < 1.2, "the person blocks the view now"
         assert _remembered_near(ctx, person_xy) == 0, "but is not remembered"
         assert _remembered_near(ctx, (WALL_X, 0.8)) > 0, "the wall is"
 
 
+def test_a_body_of_another_class_is_not_remembered_either(make_ctx) -> None:
+    """The mission follows a person; a robot the detector boxes at the same place is a body too, not a wall."""
+    ctx, node, bb = _obstacles(make_ctx)
+    bb.write(**{FRAME: bundle(depth=_depth(person=True)), TARGET_BOX: None, TARGET_DEPTH: None,
+                BODIES: [_detection(TARGET_BOX_PX, "robot")]})
+    tick(node)
+    assert _sectors(bb[FREE_SPACE], -24, -17).min() < 1.2, "the robot blocks the view now"
+    assert _remembered_near(ctx, (1.05, -0.37)) == 0, "but is not remembered"
+
+
 def test_a_detectors_boxes_cover_the_ticks_it_skips(make_ctx) -> None:
     ctx, node, bb = _obstacles(make_ctx, {"avoid": {"map_every": 1}})
     bb.write(**{FRAME: bundle(t=0.0, tick=0, depth=_depth()), TARGET_BOX: None, TARGET_DEPTH: None,
-                DETECTIONS: [_detection(TARGET_BOX_PX)]})
+                BODIES: [_detection(TARGET_BOX_PX)]})
     tick(node)
-    bb.write(**{FRAME: bundle(t=0.2, tick=1, depth=_depth(person=True)), DETECTIONS: None})  # not run this tick
+    bb.write(**{FRAME: bundle(t=0.2, tick=1, depth=_depth(person=True)), BODIES: None})  # not run this tick
     tick(node)
     assert _remembered_near(ctx, (1.05, -0.37)) == 0
-    bb.write(**{FRAME: bundle(t=1.0, tick=2, depth=_depth(person=True)), DETECTIONS: None})  # boxes too old
+    bb.write(**{FRAME: bundle(t=1.0, tick=2, depth=_depth(person=True)), BODIES: None})  # boxes too old
     tick(node)
     assert _remembered_near(ctx, (1.05, -0.37)) > 0, "an unboxed body is remembered..."
-    bb.write(**{FRAME: bundle(t=1.2, tick=3, depth=_depth()), DETECTIONS: None})  # ... until it is seen through
+    bb.write(**{FRAME: bundle(t=1.2, tick=3, depth=_depth()), BODIES: None})  # ... until it is seen through
     tick(node)
     assert _remembered_near(ctx, (1.05, -0.37)) == 0
     assert _remembered_near(ctx, (WALL_X, 0.8)) > 0, "what is still there stays"
@@ -182,7 +192,7 @@ def test_what_the_view_does_not_reach_is_kept(make_ctx) -> None:
     """Cells beside the robot (out of the camera's view) and behind an obstacle are not forgotten."""
     ctx, node, bb = _obstacles(make_ctx, {"avoid": {"map_every": 1}})
     ctx.obstacle_memory.add(0.0, np.array([[0.0, 0.6], [0.0, 0.65], [3.0, 1.0]]), (0.0, 0.0, 0.0))
-    bb.write(**{FRAME: bundle(t=0.1, tick=0, depth=_depth()), TARGET_BOX: None, TARGET_DEPTH: None, DETECTIONS: None})
+    bb.write(**{FRAME: bundle(t=0.1, tick=0, depth=_depth()), TARGET_BOX: None, TARGET_DEPTH: None, BODIES: None})
     tick(node)
     assert _remembered_near(ctx, (0.0, 0.62), 0.1) == 2, "beside the robot"
     assert _remembered_near(ctx, (3.0, 1.0), 0.1) == 1, "behind the wall (2 m ahead on the left)"
