@@ -35,6 +35,10 @@ class DetectorConfig:
     threads: int = 1
     providers: tuple[str, ...] = ("TensorrtExecutionProvider", "CUDAExecutionProvider", "CPUExecutionProvider")
     target_class: str = ""  # "" = the scenario's target kind ("person" or "robot")
+    # while tracking, the detector runs on a worker thread (perception.detectors.background): a simulated run reads
+    # its result this many ticks after its frame, exactly (a modelled latency; 0: in the tick itself, which waits);
+    # a run paced on the wall clock reads it as soon as it is done
+    latency_ticks: int = 1
 
 
 @dataclass(frozen=True)
@@ -55,30 +59,58 @@ class TrackingConfig:
 
 @dataclass(frozen=True)
 class FollowConfig:
+    """``max_speed_mps`` 1.3: a person walks at 1.0-1.4 m/s, and the robot must keep up (the simulated Robotino
+    drives 1.4 m/s). ``approach_speed_mps`` 0.45: closing in on a target that does not walk away is done at the
+    old pace (KCF keeps its box size, and a target that grows fast in the image is lost); the target's own speed
+    away from the robot comes on top, up to ``max_speed_mps``. ``k_feedforward`` 1.0: the target's own speed
+    away from the robot (and across its view) is added to the standoff control, so that it holds the standoff
+    behind a walking person instead of settling where the lag gives the speed; a velocity less sure than
+    ``feedforward_std_mps`` (a fresh or coasting track) counts for less."""
+
     standoff_m: float = 1.5  # hold this distance to the target
     min_distance_m: float = 0.8  # never closer: back away below this
-    max_speed_mps: float = 0.45
+    max_speed_mps: float = 1.3
+    approach_speed_mps: float = 0.45
+    max_reverse_mps: float = 0.5  # backing away (blind: the camera looks ahead), from a target walking at it
+    # a target about to walk into the robot (its line passes within give_way_clearance_m, within
+    # give_way_horizon_s): step aside at up to give_way_mps. A holonomic base only; 0 turns it off (differential)
+    give_way_mps: float = 0.6
+    give_way_clearance_m: float = 0.8
+    give_way_horizon_s: float = 3.0
     max_yaw_rate_rps: float = 1.2
     k_linear: float = 0.6
     k_yaw: float = 1.8
+    k_feedforward: float = 1.0
+    feedforward_std_mps: float = 0.3
     rotate_only: bool = False  # keep the target centred without driving (Luo experiment 1)
 
 
 @dataclass(frozen=True)
 class AvoidConfig:
-    danger_m: float = 0.45  # obstacle nearer than this (from the robot's edge) in the travel direction
-    slow_m: float = 0.9  # start slowing and steering around
+    """Avoidance reacts to what lies on the robot's path (behaviours.act.AvoidObstacles): within ``danger_m`` of its
+    edge it stops (and escalates), within ``slow_m`` beyond that it steers around, and farther off it drives no
+    faster than it can stop in the room it has: what it covers in ``reaction_s``, then braking at
+    ``brake_decel_mps2``, with ``danger_m`` to spare. ``reaction_s`` 0.25: a 15 Hz frame's age and one tick, with
+    room to spare. ``brake_decel_mps2`` 1.0: under the simulated Robotino's 1.5 m/s^2, as a loaded base on a
+    smooth floor. At 1.3 m/s it needs 1.37 m from its edge; at 0.45 m/s, 0.41 m."""
+
+    danger_m: float = 0.2  # clearance kept (from the robot's edge): nearer, on its path, stop and escalate
+    slow_m: float = 0.25  # beyond danger_m: slow down and steer around
+    reaction_s: float = 0.25
+    brake_decel_mps2: float = 1.0
     stop_s: float = 0.6
     back_off_s: float = 1.2
     back_off_speed_mps: float = 0.15
-    side_margin_m: float = 0.15  # corridor checked ahead: the robot's width plus this on each side
+    side_margin_m: float = 0.1  # the path checked: the robot's width plus this on each side
     map_every: int = 2  # rebuild the free-space map every N frames (3 cm of travel per frame at full speed)
+    memory_persist_s: float = 0.8  # an obstacle cell is remembered once seen over this long (bodies walk on)
 
 
 @dataclass(frozen=True)
 class RecoveryConfig:
     go_to_last_known_s: float = 8.0
     arrive_m: float = 0.7  # stop this short of the last known position
+    max_speed_mps: float = 0.6  # driving to it: where it was is behind an obstacle, or out of view, as often as not
     search_angle_deg: float = 60.0
     search_yaw_rate_rps: float = 0.7
     search_s: float = 14.0  # the whole search (left, right, wide sweep)
@@ -97,10 +129,10 @@ class WatchdogConfig:
 class DriveConfig:
     """The drive's limits, enforced by app.safety.SafetyLayer between the tree and the sink (a rig's [drive]).
 
-    The defaults sit above anything the tree asks for (follow.max_speed_mps 0.45, max_yaw_rate_rps 1.2, a full
+    The defaults sit above anything the tree asks for (follow.max_speed_mps 1.3, max_yaw_rate_rps 1.2, a full
     reversal in one tick at 15 Hz), so in simulation the layer changes no command."""
 
-    max_linear_mps: float = 0.6  # on |(vx, vy)|
+    max_linear_mps: float = 1.5  # on |(vx, vy)|
     max_angular_rps: float = 1.5
     max_accel_mps2: float = 20.0  # per linear axis, on the mission clock; braking to zero is never limited
     max_angular_accel_rps2: float = 60.0
@@ -287,6 +319,8 @@ def _check(cfg: MissionConfig, where: str, problems: list[str]) -> None:
             found.append(f"tracking.tracker: unknown tracker {t.tracker!r} (known: kcf, csrt, mil)")
         if t.confirm_every < 1 or t.verify_period < 1 or t.fail_limit < 1:
             found.append("tracking.confirm_every, verify_period and fail_limit must be at least 1")
+        if cfg.avoid.brake_decel_mps2 <= 0:
+            found.append(f"avoid.brake_decel_mps2: must be above 0 (got {cfg.avoid.brake_decel_mps2})")
         if cfg.recovery.attempts < 1:
             found.append(f"recovery.attempts: must be at least 1 (got {cfg.recovery.attempts})")
         if not 0 < cfg.target.coast_s <= cfg.target.forget_s:

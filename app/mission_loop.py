@@ -86,7 +86,7 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
     bundles = source.read()
     mission_t = [bundles[chosen[0]].t if bundles and chosen and chosen[0] in bundles else 0.0]
     runs, transports = _build_runs(info, config, chosen, mission_t, detector_factory, tracker_factory,
-                                   transport_factory)
+                                   transport_factory, live=not isinstance(clock, FlatOutClock))
     cameras = {name: dict(d.cameras) for name, d in info.robots.items()}
     for obs in observers:
         obs.start(info.world, runs, cameras)
@@ -148,6 +148,9 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
                 trace_f.close()
             for t in transports:
                 t.close()
+            for r in runs.values():
+                if r.ctx.background_detector is not None:
+                    r.ctx.background_detector.close()
         out = _report(info, config, runs, lines, loop_ms, time.perf_counter() - start, clock.overruns)
         out["ended"], out["safety"] = ended, safety.counts()
         for obs in observers:
@@ -190,7 +193,8 @@ def _sigterm_stops_the_loop() -> Iterator[None]:
 def _build_runs(info: SourceInfo, config: MissionConfig, chosen: list[str], mission_t: list[float],
                 detector_factory: Callable[[str], Any] | None,
                 tracker_factory: Callable[[str], Callable[[], Any]] | None,
-                transport_factory: TransportFactory | None) -> tuple[dict[str, RobotRun], list[Any]]:
+                transport_factory: TransportFactory | None,
+                live: bool = False) -> tuple[dict[str, RobotRun], list[Any]]:
     fleet_on = config.fleet.enabled and (transport_factory is not None or len(chosen) > 1)
     if fleet_on and transport_factory is None:
         bus = InProcessBus()
@@ -211,7 +215,7 @@ def _build_runs(info: SourceInfo, config: MissionConfig, chosen: list[str], miss
         det = detector_factory(name) if detector_factory else None
         trk = tracker_factory(name) if tracker_factory else None
         ctx = build_context(name, cams[rc.camera], rc, target_class_for(rc, info.target_class),
-                            info.robots[name].start_pose, det, trk, cameras=cams)
+                            info.robots[name].start_pose, det, trk, cameras=cams, live=live)
         if fleet_on:
             transports.append(transport_factory(name, lambda: mission_t[0]))
             attach_fleet(ctx, transports[-1], getattr(transports[-1], "clock", lambda: mission_t[0]))

@@ -40,6 +40,7 @@ from behaviours.context import (
     MissionContext,
 )
 from behaviours.tree import build_mission_tree
+from perception.detectors.background import BackgroundDetector
 from perception.detectors.registry import create_detector, detector_options
 from perception.fleet_fusion import FleetFusion
 from perception.frames import CameraInfo, FrameBundle
@@ -56,23 +57,29 @@ TARGET_RADIUS_M = {"robot": 0.19, "person": 0.13}
 def build_context(robot: str, camera: CameraInfo, config: MissionConfig, target_class: str,
                   start_pose: tuple[float, float, float], detector: Any = None,
                   tracker_factory: Callable[[], Any] | None = None,
-                  cameras: dict[str, CameraInfo] | None = None) -> MissionContext:
+                  cameras: dict[str, CameraInfo] | None = None, live: bool = False) -> MissionContext:
     """Every component of one robot, built before the first tick (a missing model fails here).
 
-    ``config`` is this robot's (``MissionConfig.for_robot``); ``cameras`` all of its cameras by name.
+    ``config`` is this robot's (``MissionConfig.for_robot``); ``cameras`` all of its cameras by name. ``live``: the
+    loop is paced on the wall clock, and the background detector's results are read as soon as they are done
+    (otherwise ``detector.latency_ticks`` after their frame, for a run that does not depend on the machine).
     """
     d, t = config.detector, config.tracking
     if detector is None:
         detector = create_detector(d.plugin, **detector_kwargs(d))
+    background = None
+    if d.latency_ticks > 0:
+        background = BackgroundDetector(detector, None if live else d.latency_ticks)
     return MissionContext(
-        robot=robot, camera=camera, config=config, detector=detector,
+        robot=robot, camera=camera, config=config, detector=detector, background_detector=background,
         tracker_factory=tracker_factory or (lambda: create_tracker(t.tracker, **_tracker_options(t))),
         verifier=TrackVerifier(VerifierConfig(hamming_max=t.hamming_max, iou_min=t.iou_min, fail_limit=t.fail_limit,
                                               period=t.verify_period)),
         appearance=AppearanceModel(threshold=t.appearance_min),
         localiser=Localiser(start_pose, LocaliserConfig(marker_timeout_s=config.watchdog.localisation_timeout_s)),
-        target_filter=TargetFilter(TargetFilterConfig(max_coast_s=config.target.forget_s)),
-        obstacle_config=ObstacleConfig(), obstacle_memory=ObstacleMemory(),
+        target_filter=TargetFilter(TargetFilterConfig(max_coast_s=config.target.forget_s,
+                                                         accel_std_mps2=config.target.accel_std_mps2)),
+        obstacle_config=ObstacleConfig(), obstacle_memory=ObstacleMemory(persist_s=config.avoid.memory_persist_s),
         target_class=target_class, target_radius_m=TARGET_RADIUS_M.get(target_class, 0.15),
         ranging=_ranging(config, cameras or {camera.name: camera}), cameras=dict(cameras or {camera.name: camera}),
         **_map_layers(config, start_pose),

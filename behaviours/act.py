@@ -31,10 +31,11 @@ from behaviours.context import (
     TARGET_LAST_KNOWN,
     TARGET_RAY,
     TARGET_STATUS,
+    TARGET_VELOCITY,
     MissionBehaviour,
 )
-from perception.avoidance import CLEAR, STEER, AvoidEscalation
-from perception.obstacles import corridor_distance
+from perception.avoidance import CLEAR, SLOW, STEER, AvoidEscalation, safe_speed, stopping_distance
+from perception.obstacles import path_distance
 from perception.target_state import LOST
 
 Status = py_trees.common.Status
@@ -113,8 +114,49 @@ class Follow(MissionBehaviour):
     fleet, only the robot the target is assigned to drives to it; the others keep it in view ("observing").
     """
 
-    READS = (TARGET_BOX, TARGET_ESTIMATE, ROBOT_POSE, TARGET_STATUS, TARGET_RAY, FLEET_ESTIMATE, FLEET_ASSIGNMENT)
+    READS = (TARGET_BOX, TARGET_ESTIMATE, TARGET_VELOCITY, ROBOT_POSE, TARGET_STATUS, TARGET_RAY, FLEET_ESTIMATE,
+             FLEET_ASSIGNMENT)
     WRITES = (CMD_VELOCITY, MODE)
+
+    def feedforward(self, pose: np.ndarray, xy, rng: float) -> tuple[float, float]:
+        """The target's own motion as (speed away from the robot, bearing rate), from the filter's velocity,
+        weighted down as its uncertainty grows past ``feedforward_std_mps``; (0, 0) without one."""
+        f = self.ctx.config.follow
+        vel = self.get(TARGET_VELOCITY)
+        if vel is None or rng < 1e-3 or f.k_feedforward == 0.0:
+            return 0.0, 0.0
+        v, cov = vel
+        std = math.sqrt(max(0.0, float(np.trace(cov)) / 2.0))
+        weight = f.k_feedforward / (1.0 + (std / max(f.feedforward_std_mps, 1e-6)) ** 2)
+        ux, uy = (float(xy[0]) - pose[0]) / rng, (float(xy[1]) - pose[1]) / rng
+        away = ux * float(v[0]) + uy * float(v[1])
+        across = ux * float(v[1]) - uy * float(v[0])  # positive: it moves to the robot's left
+        return weight * away, weight * across / rng
+
+    def give_way(self, pose: np.ndarray, xy) -> float:
+        """Sideways speed (body frame, positive left) that steps the robot out of the line of a target walking at
+        it: one that turns back along its way would walk into the robot, which cannot back away as fast as a
+        person walks; 0 when the target will pass clear, is slow, or far off in time (a holonomic base only)."""
+        f = self.ctx.config.follow
+        vel = self.get(TARGET_VELOCITY)
+        if f.give_way_mps <= 0.0 or vel is None:
+            return 0.0
+        v = np.asarray(vel[0], dtype=float)
+        speed2 = float(v @ v)
+        if speed2 < 0.3 ** 2:
+            return 0.0
+        rel = np.asarray(pose[:2], dtype=float) - np.asarray(xy, dtype=float)  # target to robot
+        closest_in = float(rel @ v) / speed2
+        if not 0.0 < closest_in <= f.give_way_horizon_s:
+            return 0.0
+        cross = float(v[0] * rel[1] - v[1] * rel[0])
+        miss = abs(cross) / math.sqrt(speed2)
+        if miss >= f.give_way_clearance_m:
+            return 0.0
+        side = 1.0 if cross >= 0.0 else -1.0  # step further to the side of its line the robot is on
+        normal = side * np.array([-v[1], v[0]]) / math.sqrt(speed2)
+        lateral = -math.sin(pose[2]) * normal[0] + math.cos(pose[2]) * normal[1]  # its body-frame y part
+        return f.give_way_mps * (1.0 - miss / f.give_way_clearance_m) * lateral
 
     def update(self) -> Status:
         f = self.ctx.config.follow
@@ -134,19 +176,28 @@ class Follow(MissionBehaviour):
             rng, bearing = None, cam.yaw_rad - math.atan((u - cam.cx) / cam.fx)
         assigned = (self.get(FLEET_ASSIGNMENT) or {}).get("target")
         observing = assigned is not None and assigned != self.ctx.robot
-        wz = float(np.clip(f.k_yaw * bearing, -f.max_yaw_rate_rps, f.max_yaw_rate_rps))
+        away = turn = 0.0
+        if est is not None and rng is not None:
+            away, turn = self.feedforward(pose, est[0], rng)
+        wz = float(np.clip(f.k_yaw * bearing + turn, -f.max_yaw_rate_rps, f.max_yaw_rate_rps))
         v = 0.0
         if rng is not None and not f.rotate_only and not observing:
-            if rng < f.min_distance_m:
-                v = -0.3
+            if rng < f.min_distance_m:  # too close: back away, faster from a target walking at it
+                v = -min(f.max_reverse_mps, max(0.3, -away))
             else:
-                v_max = f.max_speed_mps * min(1.0, rng / (2.0 * f.standoff_m))
-                v = float(np.clip(f.k_linear * (rng - f.standoff_m), -0.3, v_max))
+                # near the standoff it creeps in, unless the target walks away: then it keeps pace
+                v_max = min(f.max_speed_mps,
+                            max(away, 0.0) + f.approach_speed_mps * min(1.0, rng / (2.0 * f.standoff_m)))
+                v = float(np.clip(away + f.k_linear * (rng - f.standoff_m), -f.max_reverse_mps, v_max))
             v *= max(0.0, math.cos(min(abs(bearing) * 1.5, math.pi / 2)))  # turn to it before driving at it
-        # drive along the camera axis only: the path the robot sweeps is then the one its camera checks
-        self.set(CMD_VELOCITY, (v, 0.0, wz))
+        # drive along the camera axis only: the path the robot sweeps is then the one its camera checks; the one
+        # exception is stepping aside for a target walking at it
+        vy = self.give_way(pose, est[0]) if est is not None and not observing and not f.rotate_only else 0.0
+        self.set(CMD_VELOCITY, (v, vy, wz))
         status = self.get(TARGET_STATUS)
-        if from_fleet:
+        if abs(vy) > 0.05:
+            mode = "giving_way"
+        elif from_fleet:
             mode = "following_fleet"
         elif observing:
             mode = "observing"
@@ -202,7 +253,7 @@ class GoToLastKnown(TimedStage):
             self.feedback_message = "arrived"
             return Status.SUCCESS
         f = self.ctx.config.follow
-        v = min(f.max_speed_mps, 0.6 * (rng - r.arrive_m) + 0.1) * max(0.0, math.cos(min(abs(bearing) * 1.5,
+        v = min(r.max_speed_mps, 0.6 * (rng - r.arrive_m) + 0.1) * max(0.0, math.cos(min(abs(bearing) * 1.5,
                                                                                            math.pi / 2)))
         wz = float(np.clip(f.k_yaw * bearing, -f.max_yaw_rate_rps, f.max_yaw_rate_rps))
         self.set(CMD_VELOCITY, (v, 0.0, wz))
@@ -302,10 +353,15 @@ class HoldLost(MissionBehaviour):
 
 
 class AvoidObstacles(MissionBehaviour):
-    """A filter on the chosen command. Motion is along the camera axis, so the corridor of the robot's width
-    straight ahead is exactly what it would sweep: slow down and turn toward free space when the corridor is
-    blocked within ``slow_m`` (stage ``steer``); when it is blocked within ``danger_m``, the escalation of
-    ``perception.avoidance`` (stop, back off, turn to the other side) owns the command until it is over."""
+    """A filter on the chosen command, on what lies on the robot's path: the arc the command (vx, wz) drives, as
+    wide as the robot plus ``side_margin_m`` a side. Obstacles beside the path do not count.
+
+    - Something on the path within ``danger_m`` of the robot's edge: the escalation of ``perception.avoidance``
+      (stop, back off, turn to the other side) owns the command until it is over or the way is free again.
+    - Within ``slow_m`` beyond that: slow down and turn toward free space (stage ``steer``, mode ``avoiding``).
+    - Farther: drive no faster than the robot can stop in the room it has, after its reaction time, braking at
+      ``brake_decel_mps2`` (stage ``slow``; the chosen mode stays: it is still following, only slower).
+    """
 
     READS = (CMD_VELOCITY, FREE_SPACE, CLOCK, MODE, ROBOT_POSE, OBSTACLE_MEMORY)
     WRITES = (CMD_VELOCITY, MODE, AVOID_STAGE)
@@ -318,7 +374,44 @@ class AvoidObstacles(MissionBehaviour):
         self.escalation = AvoidEscalation(stop_s=a.stop_s, back_off_s=a.back_off_s,
                                           back_off_speed_mps=a.back_off_speed_mps)
 
+    def reach(self, free) -> tuple[float, float]:
+        """The escalation's and the steering band's distances from the robot centre."""
+        a = self.ctx.config.avoid
+        stop = free.robot_radius_m + a.danger_m
+        return stop, stop + a.slow_m
+
+    def ahead(self, free, vx: float, wz: float, length_m: float) -> float:
+        """How far along the path of (vx, wz) the nearest obstacle is, in view or remembered; inf beyond length_m."""
+        curvature = wz / vx if vx > 0.02 else 0.0
+        half = free.robot_radius_m + self.ctx.config.avoid.side_margin_m
+        remembered = path_distance(self._out_of_view(free), curvature, half)
+        return min(free.path_distance(curvature, half, length_m), remembered if remembered <= length_m else math.inf)
+
     def update(self) -> Status:
+        status = self._filter()
+        vx, vy, wz = self.get(CMD_VELOCITY, STOP)
+        free = self.get(FREE_SPACE)
+        if abs(vy) > 0.02 and free is not None and not self._side_clear(free, vy):
+            self.set(CMD_VELOCITY, (vx, 0.0, wz))
+            self.feedback_message = "no room to step aside"
+        return status
+
+    def _side_clear(self, free, vy: float) -> bool:
+        """Room for a sideways step (``give_way``): no obstacle, in view or remembered, beside the robot within
+        ``danger_m`` of its edge on that side."""
+        a = self.ctx.config.avoid
+        r = free.robot_radius_m
+        memory = self.get(OBSTACLE_MEMORY)
+        parts = [p for p in (free.points_body, None if memory is None else memory.points_body(self.get(ROBOT_POSE)))
+                 if p is not None and len(p)]
+        if not parts:
+            return True
+        pts = np.concatenate(parts)
+        side = np.sign(vy) * pts[:, 1]
+        beside = (np.abs(pts[:, 0]) <= r + a.side_margin_m) & (side > 0.0) & (side <= r + a.danger_m)
+        return int(np.count_nonzero(beside)) < 2
+
+    def _filter(self) -> Status:
         a = self.ctx.config.avoid
         free = self.get(FREE_SPACE)
         vx, vy, wz = self.get(CMD_VELOCITY, STOP)
@@ -327,6 +420,10 @@ class AvoidObstacles(MissionBehaviour):
             self.set(AVOID_STAGE, CLEAR)
             return Status.SUCCESS
         if self.escalation.active:
+            if free is not None:  # the way is free again (for what was chosen): the escalation ends early
+                stop, slow = self.reach(free)
+                ahead = self.ahead(free, vx, wz, slow)
+                self.escalation.relieve(stop_clear=ahead > stop, slow_clear=ahead > slow)
             status = self._escalate()
             if self.escalation.active:
                 return status
@@ -334,23 +431,31 @@ class AvoidObstacles(MissionBehaviour):
         if free is None or vx <= 0.02:  # not driving forward: nothing to filter
             self.set(AVOID_STAGE, CLEAR)
             return Status.SUCCESS
+        stop, slow = self.reach(free)
         radius = free.robot_radius_m
-        width = 2.0 * radius + 2 * a.side_margin_m
-        remembered = corridor_distance(self._out_of_view(free), width)
-        if remembered <= radius + a.danger_m or not free.clear_ahead(width, radius + a.danger_m):
+        # the path is checked as far as the chosen speed needs to stop, and at least over the steering band
+        need = radius + stopping_distance(vx, a.reaction_s, a.brake_decel_mps2, a.danger_m)
+        ahead = self.ahead(free, vx, wz, max(slow, need))
+        safe = safe_speed(ahead - radius, a.reaction_s, a.brake_decel_mps2, a.danger_m)
+        if ahead <= stop:
             left, right = free.nearest(0.05, 1.0), free.nearest(-1.0, -0.05)
             self.escalation.start(self.get(CLOCK, 0.0), 1.0 if left >= right else -1.0)
             return self._escalate()
-        if remembered <= radius + a.slow_m or not free.clear_ahead(width, radius + a.slow_m):
-            best = free.best_heading(0.0, radius + a.slow_m)
+        if ahead <= slow:
+            best = free.best_heading(0.0, slow)
             turn = self.escalation.side if best is None else (1.0 if best >= 0 else -1.0)
-            ahead = min(free.nearest(-0.3, 0.3), remembered) - radius
-            scale = max(0.2, min(1.0, (ahead - a.danger_m) / max(a.slow_m - a.danger_m, 1e-6)))
+            scale = max(0.2, min(1.0, (ahead - stop) / max(slow - stop, 1e-6)))
             steer = 0.9 * turn if best is None else float(np.clip(2.0 * best, -1.0, 1.0))
-            self.set(CMD_VELOCITY, (vx * scale, 0.0, steer))
+            self.set(CMD_VELOCITY, (min(vx * scale, safe), 0.0, steer))
             self.set(MODE, "avoiding")
             self.set(AVOID_STAGE, STEER)
-            self.feedback_message = f"obstacle {ahead:.2f} m ahead: slowing, turning {'left' if steer > 0 else 'right'}"
+            self.feedback_message = f"obstacle {ahead - radius:.2f} m ahead: slowing, turning " \
+                                    f"{'left' if steer > 0 else 'right'}"
+            return Status.SUCCESS
+        if vx > safe:
+            self.set(CMD_VELOCITY, (safe, vy, wz))
+            self.set(AVOID_STAGE, SLOW)
+            self.feedback_message = f"obstacle {ahead - radius:.2f} m ahead: {safe:.2f} m/s, to stop in time"
             return Status.SUCCESS
         self.set(AVOID_STAGE, CLEAR)
         return Status.SUCCESS

@@ -38,6 +38,7 @@ VERIFY = "target/verification"  # VerificationResult | None
 TARGET_WORLD = "target/world"  # WorldEstimate of this tick | None
 TARGET_DEPTH = "target/depth"  # DepthSample of the box this tick | None
 TARGET_ESTIMATE = "target/estimate"  # (mean xy, cov) from the target filter, None when too old
+TARGET_VELOCITY = "target/velocity"  # (mean vxy, cov) from the target filter, with the estimate (None without)
 TARGET_LAST_KNOWN = "target/last_known"  # (xy, t) of the last measured position
 TARGET_RAY = "target/ray"  # world bearing Ray through the target's centre this tick | None
 FLEET_ESTIMATE = "fleet/estimate"  # perception.fleet_fusion.FleetEstimate | None
@@ -54,7 +55,7 @@ MODE = "mode"
 
 # what one frame says: a skipped frame clears these, so no behaviour acts on the last frame's box
 PER_FRAME = (TARGET_BOX, TARGET_SOURCE, DETECTIONS, BODIES, VERIFY, TARGET_WORLD, TARGET_DEPTH, TARGET_RAY,
-             TARGET_ESTIMATE)
+             TARGET_ESTIMATE, TARGET_VELOCITY)
 
 
 @dataclass
@@ -96,6 +97,7 @@ class MissionContext:
     fleet_clock: Any = None  # () -> s: the time line messages are stamped and judged on
     world_map: Any = None  # perception.mapping.grid.OccupancyGrid | None (seeds MAP_GRID)
     map_objects: Any = None  # perception.mapping.objects.ObjectsLayer (seeds MAP_OBJECTS)
+    background_detector: Any = None  # perception.detectors.background.BackgroundDetector; None: in the tick
     counters: Counters = field(default_factory=Counters)
     timings_ms: dict[str, float] = field(default_factory=lambda: defaultdict(float))
 

@@ -40,6 +40,7 @@ from behaviours.context import (
     TARGET_RAY,
     TARGET_SOURCE,
     TARGET_STATUS,
+    TARGET_VELOCITY,
     TARGET_WORLD,
     TRACKER,
     VERIFY,
@@ -100,6 +101,7 @@ class SkipFrame(MissionBehaviour):
         if now is not None and tf.estimate() is not None and estimate_is_fresh(tf.time_since_update(now),
                                                                                 self.ctx.config.target):
             self.set(TARGET_ESTIMATE, tf.predict(now))
+            self.set(TARGET_VELOCITY, tf.predict_velocity(now))
         self.feedback_message = "frame skipped: the target coasts" if self.get(TARGET_ESTIMATE) is not None \
             else "frame skipped"
         return Status.SUCCESS
@@ -217,7 +219,14 @@ def _predicted_pixel_ok(ctx, bb_get, box) -> bool:
 class ConfirmLock(MissionBehaviour):
     """Every N frames the detector confirms the lock: it fixes the box size (KCF keeps it fixed) and
     replaces a drifting track only with a detection that looks like the target and lies where it
-    should be, never with a bystander."""
+    should be, never with a bystander.
+
+    With a background detector (``ctx.background_detector``) the detection runs beside the loop: the frame of
+    tick k goes to the worker with the box the tracker had on it, and its detections are judged against that
+    box and that frame when they come back (``detector.latency_ticks`` later), so that no tick waits for the
+    network. A size correction then keeps the tracker's motion since; a re-initialisation takes the detection's
+    box as it is (the track it replaces was wrong, its motion with it), a few pixels behind at walking pace.
+    """
 
     READS = (FRAME, TARGET_BOX, ROBOT_POSE, TRACKER)
     WRITES = (TARGET_BOX, TARGET_SOURCE, DETECTIONS, BODIES)
@@ -227,31 +236,53 @@ class ConfirmLock(MissionBehaviour):
         frame, box = self.get(FRAME), self.get(TARGET_BOX)
         self.set(DETECTIONS, None)
         self.set(BODIES, None)
-        if frame.tick % cfg.confirm_every:
-            return Status.SUCCESS
         img = frame.images[self.ctx.config.camera]
-        with Stopwatch(self.ctx, "detect"):
-            found = self.ctx.detector.detect(img)
+        due = frame.tick % cfg.confirm_every == 0
+        background = self.ctx.background_detector
+        if background is None:
+            if not due:
+                return Status.SUCCESS
+            with Stopwatch(self.ctx, "detect"):
+                found = self.ctx.detector.detect(img)
+            self.ctx.counters.detector_runs += 1
+            return self._confirm(found, img, box, img, box)
+        with Stopwatch(self.ctx, "detect_wait"):
+            done = background.collect(frame.tick)
+        self.feedback_message = "confirming in the background" if background.busy else ""
+        stale = done is not None and frame.tick - done.tick > max(cfg.confirm_every, 2 * (background.latency_ticks
+                                                                                          or 1))
+        if done is not None and not stale:
+            self._confirm(done.detections, img, box, *done.context)
+        if due and not background.busy:
+            background.submit(img, frame.tick, (img, box))
+            self.ctx.counters.detector_runs += 1
+        return Status.SUCCESS
+
+    def _confirm(self, found, img, box, img_then, box_then) -> Status:
+        """Judge the detections of the frame ``img_then`` (the tracker's box on it: ``box_then``) and act on the
+        current frame ``img`` (box ``box``)."""
+        cfg = self.ctx.config.tracking
         dets = _class_detections(self.ctx, found)
-        self.ctx.counters.detector_runs += 1
         self.set(DETECTIONS, dets)
         self.set(BODIES, found)
         if not dets:
             self.feedback_message = "confirm: no detection (keeping the track)"
             return Status.SUCCESS
-        best = max(dets, key=lambda d: iou(d.box, box))
-        overlap = iou(best.box, box)
+        best = max(dets, key=lambda d: iou(d.box, box_then))
+        overlap = iou(best.box, box_then)
         if overlap >= 0.5:
-            w, h = box[2], box[3]
+            w, h = box_then[2], box_then[3]
             if abs(best.box[2] - w) > cfg.resize_ratio * w or abs(best.box[3] - h) > cfg.resize_ratio * h:
-                self._reinit(img, best.box, "box size corrected from the detection", source="detector")
+                bx, by, bw, bh = best.box  # moved on with the track since its frame
+                moved = (bx + box[0] - box_then[0], by + box[1] - box_then[1], bw, bh)
+                self._reinit(img, moved, "box size corrected from the detection", source="detector")
             self.feedback_message = f"confirmed (iou {overlap:.2f})"
-            self.ctx.appearance.learn(img, best.box)
+            self.ctx.appearance.learn(img_then, best.box)
             return Status.SUCCESS
-        candidates = [d for d in dets if self.ctx.appearance.matches(img, d.box)
+        candidates = [d for d in dets if self.ctx.appearance.matches(img_then, d.box)
                       and _predicted_pixel_ok(self.ctx, self.get, d.box)]
-        if candidates and not self.ctx.appearance.matches(img, box):
-            pick = max(candidates, key=lambda d: self.ctx.appearance.similarity(img, d.box))
+        if candidates and not self.ctx.appearance.matches(img_then, box_then):
+            pick = max(candidates, key=lambda d: self.ctx.appearance.similarity(img_then, d.box))
             self._reinit(img, pick.box, "track disagreed with a matching detection")
             return Status.SUCCESS
         self.feedback_message = "confirm: detections disagree but none is the target (keeping the track)"
@@ -276,6 +307,8 @@ class Acquire(MissionBehaviour):
     def update(self) -> Status:
         frame = self.get(FRAME)
         img = frame.images[self.ctx.config.camera]
+        if self.ctx.background_detector is not None:  # the lock it was confirming is gone; one call at a time
+            self.ctx.background_detector.drain()
         with Stopwatch(self.ctx, "detect"):
             found = self.ctx.detector.detect(img)
         dets = _class_detections(self.ctx, found)
@@ -351,7 +384,7 @@ class EstimateTarget(MissionBehaviour):
     world, then the constant-velocity target filter."""
 
     READS = (FRAME, TARGET_BOX, ROBOT_POSE, ROBOT_COV)
-    WRITES = (TARGET_WORLD, TARGET_ESTIMATE, TARGET_LAST_KNOWN, TARGET_DEPTH, TARGET_RAY)
+    WRITES = (TARGET_WORLD, TARGET_ESTIMATE, TARGET_VELOCITY, TARGET_LAST_KNOWN, TARGET_DEPTH, TARGET_RAY)
 
     def update(self) -> Status:
         frame, box = self.get(FRAME), self.get(TARGET_BOX)
@@ -367,10 +400,11 @@ class EstimateTarget(MissionBehaviour):
         self.set(TARGET_WORLD, world)
         self.set(TARGET_DEPTH, sample)
         self.set(TARGET_RAY, ray)
-        est = None
+        est = vel = None
         if tf.estimate() is not None and estimate_is_fresh(tf.time_since_update(frame.t), self.ctx.config.target):
-            est = tf.predict(frame.t)
+            est, vel = tf.predict(frame.t), tf.predict_velocity(frame.t)
         self.set(TARGET_ESTIMATE, est)
+        self.set(TARGET_VELOCITY, vel)
         if est is not None:
             self.feedback_message = f"target at ({est[0][0]:.2f}, {est[0][1]:.2f})"
         else:

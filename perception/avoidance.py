@@ -1,21 +1,44 @@
-"""The obstacle-avoidance escalation as a small named state machine, timed on the mission clock.
+"""The obstacle-avoidance escalation as a small named state machine, timed on the mission clock, and the speed
+the robot may drive at with the room it has.
 
-    clear --blocked within danger--> stop --stop_s--> back_off --back_off_s--> other_side --back_off_s--> clear
+    clear --blocked within the margin--> stop --stop_s--> back_off --back_off_s--> other_side --back_off_s--> clear
 
-While it is not ``clear`` the escalation owns the robot's command: stand still, back off straight, then
-turn on the spot toward the side that had more room. A corridor blocked only within the slow distance
-never escalates (the behaviour slows and steers instead: ``STEER``). The tree's ``AvoidObstacles``
-behaviour drives it and reports its stage on the blackboard (``avoid/stage``) and in the robot's mode.
+The escalation starts only when something on the path is within the margin the robot keeps standing still;
+farther off, the robot drives no faster than it can stop in the room it has (``safe_speed``: stage ``slow``),
+and within the steering band it slows and turns toward free space (``steer``). While it is not ``clear`` the
+escalation owns the robot's command: stand still, back off straight, then turn on the spot toward the side
+that had more room. It ends early once the way is free again (``relieve``): a stop as soon as nothing is within
+the margin (someone stepped out of the path), a back-off or a turn once the path is clear to the steering band
+as well, so that the robot never stands, backs or turns away from a free corridor. The tree's
+``AvoidObstacles`` behaviour drives it and reports its stage on the blackboard (``avoid/stage``) and in the
+robot's mode.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-CLEAR, STEER, STOP, BACK_OFF, OTHER_SIDE = "clear", "steer", "stop", "back_off", "other_side"
+CLEAR, SLOW, STEER, STOP, BACK_OFF, OTHER_SIDE = "clear", "slow", "steer", "stop", "back_off", "other_side"
 ESCALATION = (STOP, BACK_OFF, OTHER_SIDE)  # in order; each lasts its own time
 
 Command = tuple[float, float, float]
+
+
+def stopping_distance(speed_mps: float, reaction_s: float, decel_mps2: float, margin_m: float) -> float:
+    """Distance from the robot's edge it needs to stand still with ``margin_m`` to spare, driving at ``speed_mps``:
+    what it covers before the command takes effect (a frame's age and a tick) and while braking, v^2 / (2 a)."""
+    v = max(0.0, speed_mps)
+    return margin_m + v * reaction_s + v * v / (2.0 * decel_mps2)
+
+
+def safe_speed(room_m: float, reaction_s: float, decel_mps2: float, margin_m: float) -> float:
+    """The highest speed whose stopping distance fits in ``room_m`` (from the robot's edge): the inverse of
+    ``stopping_distance``; 0 when the room is within the margin."""
+    extra = room_m - margin_m
+    if extra <= 0.0:
+        return 0.0
+    return decel_mps2 * (-reaction_s + math.sqrt(reaction_s * reaction_s + 2.0 * extra / decel_mps2))
 
 
 @dataclass
@@ -47,6 +70,13 @@ class AvoidEscalation:
             nxt = ESCALATION.index(self.stage) + 1
             self.stage = ESCALATION[nxt] if nxt < len(ESCALATION) else CLEAR
         return self.command() if self.active else None
+
+    def relieve(self, stop_clear: bool, slow_clear: bool) -> None:
+        """End the escalation when the way is free: a stop once nothing is within the stopping distance, a
+        back-off or a turn once the path is clear to the slowing distance too (a margin against stopping,
+        backing a little and stopping again in front of the same obstacle)."""
+        if (self.stage == STOP and stop_clear) or (self.stage in (BACK_OFF, OTHER_SIDE) and slow_clear):
+            self.stage = CLEAR
 
     def reset(self) -> None:
         self.stage = CLEAR

@@ -112,6 +112,28 @@ class FreeSpace:
         """
         return self._corridor_clear(0.0, width_m, distance_m)
 
+    def path_distance(self, curvature: float, half_width_m: float, length_m: float) -> float:
+        """How far the robot can drive along the arc of ``curvature`` (see ``path_distance``) before a band of
+        ``half_width_m`` either side of it meets an obstacle in view: inf when it is clear for ``length_m``
+        (from the robot centre). An unknown sector blocks where the view begins (``blind_m``, or the robot's
+        radius) when the straight corridor of that length reaches into it beyond there: nearer, no sector sees
+        anything (the obstacle memory covers it), so an edge sector that a near wall leaves short of samples
+        does not close the path.
+        """
+        if self.unknown is not None and self.unknown.any():
+            rel = self.bearings_rad
+            seen_from = max(self.robot_radius_m, self.blind_m)
+            # checked to just past where the view begins, so that a view that is all unknown blocks any path
+            reach = _wedge_reach(rel - self.half_width_rad, rel + self.half_width_rad,
+                                 max(length_m, seen_from + 0.05), half_width_m)
+            if np.any(self.unknown & (reach > seen_from)):
+                return seen_from
+        if self.points_body is None:  # sectors only: straight, conservatively
+            return math.inf if self._corridor_clear(0.0, 2.0 * half_width_m, length_m) \
+                else float(self.nearest(-0.3, 0.3))
+        d = path_distance(self.points_body, curvature, half_width_m, self.min_points)
+        return d if d <= length_m else math.inf
+
     def best_heading(self, preferred_rad: float, clearance_m: float) -> float | None:
         """The bearing closest to ``preferred_rad`` along which a corridor of the robot's width is free for
         ``clearance_m`` (from the robot centre); None when there is none in view.
@@ -122,12 +144,14 @@ class FreeSpace:
         candidates = np.concatenate([[min(max(preferred_rad, lo), hi)], self.bearings_rad])
         order = np.argsort(np.abs(candidates - preferred_rad), kind="stable")
         width = 2.0 * self.robot_radius_m
+        seen_from = max(self.robot_radius_m, self.blind_m)  # as path_distance judges unknown sectors
         for heading in candidates[order]:
-            if self._corridor_clear(float(heading), width, clearance_m):
+            if self._corridor_clear(float(heading), width, max(clearance_m, seen_from + 0.05), seen_from):
                 return float(heading)
         return None
 
-    def _corridor_clear(self, heading: float, width_m: float, length_m: float) -> bool:
+    def _corridor_clear(self, heading: float, width_m: float, length_m: float,
+                        unknown_from_m: float | None = None) -> bool:
         """Corridor of ``width_m`` from the robot centre along ``heading`` for ``length_m``.
 
         With the obstacle points: blocked when ``min_points`` of them lie inside. Without them, sector by
@@ -140,7 +164,7 @@ class FreeSpace:
         half = 0.5 * width_m
         rel = self.bearings_rad - heading
         reach = _wedge_reach(rel - self.half_width_rad, rel + self.half_width_rad, length_m, half)
-        if np.any(self.unknown & (reach > self.robot_radius_m)):
+        if np.any(self.unknown & (reach > (self.robot_radius_m if unknown_from_m is None else unknown_from_m))):
             return False
         if self.points_body is not None:
             if len(self.points_body) == 0:
@@ -259,11 +283,19 @@ class ObstacleMemory:
     The camera sees 90 degrees ahead only; an obstacle the robot is passing (beside it, or in the
     blind zone below the camera's view) is no longer in the depth image but still in the way. The
     avoidance checks its corridor against these remembered cells as well as the current view.
+
+    Only what stays put counts: a cell is remembered once it has been seen over ``persist_s`` (from its first
+    sighting to its latest). A wall or a box is seen from metres away, for seconds, before the robot reaches
+    it; a body no detector boxed (someone walking up to the robot and away, at 1 m/s, 5 cm in a 15 Hz frame)
+    leaves a smear of cells each seen once or twice, and one 0.5 m wide crossing at 1 m/s covers a cell for
+    half a second; those would otherwise stand in the blind zone in front of the robot, where nothing can see
+    them go, for the whole horizon.
     """
 
-    def __init__(self, horizon_s: float = 8.0, cell_m: float = 0.05) -> None:
-        self.horizon_s, self.cell_m = horizon_s, cell_m
-        self._cells: dict[tuple[int, int], float] = {}
+    def __init__(self, horizon_s: float = 8.0, cell_m: float = 0.05, persist_s: float = 0.8) -> None:
+        self.horizon_s, self.cell_m, self.persist_s = horizon_s, cell_m, persist_s
+        self._cells: dict[tuple[int, int], float] = {}  # last seen
+        self._first: dict[tuple[int, int], float] = {}  # first seen
 
     def add(self, t: float, points_body: np.ndarray | None, pose) -> None:
         if points_body is not None and len(points_body):
@@ -276,9 +308,11 @@ class ObstacleMemory:
                               .astype(np.int64), axis=0)
             for key in map(tuple, cells.tolist()):
                 self._cells[key] = t
+                self._first.setdefault(key, t)
         old = [k for k, tc in self._cells.items() if t - tc > self.horizon_s]
         for k in old:
             del self._cells[k]
+            del self._first[k]
 
     def forget_seen_through(self, free: FreeSpace, pose, margin_m: float = 0.15) -> int:
         """Forget the cells the current view sees through: in a known sector, beyond the camera's blind zone,
@@ -287,7 +321,7 @@ class ObstacleMemory:
         if not self._cells:
             return 0
         keys = list(self._cells)
-        pts = self.points_body(pose)
+        pts = self._body(keys, pose)
         rng = np.hypot(pts[:, 0], pts[:, 1])
         bearing = np.arctan2(pts[:, 1], pts[:, 0])
         lo, hi = free.fov_rad
@@ -300,16 +334,24 @@ class ObstacleMemory:
                         & (rng < np.minimum(free.ranges_m[sector], free.max_range_m) - margin_m))
         for i in np.nonzero(seen_through)[0]:
             del self._cells[keys[i]]
+            del self._first[keys[i]]
         return int(np.count_nonzero(seen_through))
 
     def __len__(self) -> int:
-        return len(self._cells)
+        """Cells that count (seen over ``persist_s``)."""
+        return len(self._kept())
+
+    def _kept(self) -> list[tuple[int, int]]:
+        return [k for k, last in self._cells.items() if last - self._first[k] >= self.persist_s]
 
     def points_body(self, pose) -> np.ndarray:
-        """Centres of the remembered cells in the current body frame, (N, 2)."""
-        if not self._cells:
+        """Centres of the remembered cells that count in the current body frame, (N, 2)."""
+        return self._body(self._kept(), pose)
+
+    def _body(self, keys: list[tuple[int, int]], pose) -> np.ndarray:
+        if not keys:
             return np.zeros((0, 2))
-        world = (np.array(list(self._cells), dtype=np.float64) + 0.5) * self.cell_m
+        world = (np.array(keys, dtype=np.float64) + 0.5) * self.cell_m
         x, y, th = (float(v) for v in pose)
         c, s = math.cos(th), math.sin(th)
         dx, dy = world[:, 0] - x, world[:, 1] - y
@@ -324,3 +366,29 @@ def corridor_distance(points_body: np.ndarray, width_m: float, min_points: int =
     inside = (points_body[:, 0] > 0) & (np.abs(points_body[:, 1]) <= width_m / 2)
     xs = np.sort(points_body[inside, 0])
     return float(xs[min_points - 1]) if len(xs) >= min_points else math.inf
+
+
+def path_distance(points_body: np.ndarray, curvature: float, half_width_m: float, min_points: int = 2,
+                  max_turn_rad: float = math.pi) -> float:
+    """Distance along the robot's path to the ``min_points``-th nearest point within ``half_width_m`` of it; inf
+    when the band is clear.
+
+    The path is what a constant command (v, wz) drives: an arc of ``curvature`` wz / v (1/m, positive left) from
+    the robot centre, tangent to its x axis; 0 is straight ahead. A point's distance along it is the arc length
+    to the foot of its perpendicular, its offset the distance to the arc. Only the first ``max_turn_rad`` of a
+    turn counts: what lies behind the robot is not on its way.
+    """
+    if len(points_body) == 0:
+        return math.inf
+    x, y = points_body[:, 0], points_body[:, 1]
+    if abs(curvature) < 1e-6:
+        along, offset, ahead = x, y, x >= 0.0
+    else:
+        r = 1.0 / abs(curvature)
+        ym = y if curvature > 0 else -y  # mirrored into a left turn about the centre (0, r)
+        offset = np.hypot(x, ym - r) - r
+        turned = np.mod(np.arctan2(ym - r, x) + 0.5 * math.pi, 2.0 * math.pi)
+        along, ahead = r * turned, turned <= max_turn_rad
+    inside = ahead & (np.abs(offset) <= half_width_m)
+    s = np.sort(along[inside])
+    return float(s[min_points - 1]) if len(s) >= min_points else math.inf

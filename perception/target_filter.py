@@ -169,6 +169,14 @@ class TargetFilter:
     def velocity(self) -> np.ndarray | None:
         return None if self.t is None else self.kf.x[2:, 0].copy()
 
+    def predict_velocity(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity and its covariance at ``t`` (the model keeps the velocity; its uncertainty grows)."""
+        assert self.t is not None, "predict_velocity before the first update"
+        dt = max(0.0, float(t) - self.t)
+        f, q = self._fq(dt)
+        p = f @ self.kf.P @ f.T + q
+        return self.kf.x[2:, 0].copy(), p[2:, 2:].copy()
+
     def time_since_update(self, t: float) -> float:
         return math.inf if self.last_update_t is None else float(t) - self.last_update_t
 

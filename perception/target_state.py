@@ -27,6 +27,7 @@ UNSEEN_STATES = (COASTING, LOST)  # a box after one of these is a reacquisition
 class TargetStateConfig:
     coast_s: float = 0.6  # predict the estimate this long after the last measurement; unseen longer: lost
     forget_s: float = 3.0  # the target filter restarts its track on a measurement after a longer gap
+    accel_std_mps2: float = 0.5  # the target filter's process noise (perception.target_filter)
 
 
 def unseen_state(ever_seen: bool, unseen_s: float, config: TargetStateConfig) -> str:

@@ -34,7 +34,9 @@ from sim_fixtures.textures import FLOOR_KINDS, WALL_KINDS
 from sim_fixtures.world import HUMAN_RADIUS_M
 
 FAMILIES = ("open", "cluttered", "occluded", "crowd", "walking")
-ROBOT_MAX_SPEED_MPS = 0.45  # the mission's follow.max_speed_mps (app.config.FollowConfig): "the robot's own limit"
+# the top target speed of every family but walking: the mission's follow.max_speed_mps when the families were
+# drawn up ("up to the robot's own limit"); the follower now drives 1.3 m/s, and walking covers 0.8-1.3 m/s
+ROBOT_MAX_SPEED_MPS = 0.45
 ROBOT_RADIUS_M = 0.19  # RobotSpec.radius_m's default
 DURATION_S = 40.0
 DT_S = 0.0666667  # 15 Hz, as the shipped scenarios

@@ -27,14 +27,21 @@ class ScriptedDetector:
         self.jitter, self.rng, self.min_visible = jitter_px, np.random.default_rng(seed), min_visible
         self.names = (label,)
         self.bundle: FrameBundle | None = None
+        self._seen: dict[int, tuple[np.ndarray, FrameBundle]] = {}  # the frames seen last, by their image
         self.calls = 0
 
     def see(self, bundle: FrameBundle) -> None:
         self.bundle = bundle
+        image = bundle.images.get(self.camera) if bundle.images else None
+        if image is not None:  # a detector on the mission's worker thread runs on an earlier frame than the last seen
+            self._seen[id(image)] = (image, bundle)
+            while len(self._seen) > 8:
+                self._seen.pop(next(iter(self._seen)))
 
     def detect(self, image: np.ndarray) -> list[Detection]:
         self.calls += 1
-        b = self.bundle
+        image_and_bundle = self._seen.get(id(image))
+        b = image_and_bundle[1] if image_and_bundle is not None and image_and_bundle[0] is image else self.bundle
         if b is None or b.truth is None or self.drop(b.tick):
             return []
         out = []

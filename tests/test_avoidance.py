@@ -146,3 +146,32 @@ def test_property_monotone_and_clear_once_its_total_time_has_passed(start: float
     for now, stage in seen:
         if now - start >= TOTAL:
             assert stage == CLEAR, (now - start, stage)
+
+
+def test_relieve_ends_a_stop_on_a_clear_stop_distance_and_the_rest_on_a_clear_slowing_distance() -> None:
+    for stage_time, stage in ((T0, STOP), (T0 + STOP_S, BACK_OFF), (T0 + STOP_S + BACK_OFF_S, OTHER_SIDE)):
+        e = escalation()
+        e.start(T0, 1.0)
+        e.step(stage_time)
+        assert e.stage == stage
+        e.relieve(stop_clear=False, slow_clear=False)
+        assert e.stage == stage, "blocked: it goes on"
+        e.relieve(stop_clear=True, slow_clear=False)
+        assert e.stage == (CLEAR if stage == STOP else stage), "clear of the stop only: a stop ends, a back-off not"
+        e.relieve(stop_clear=True, slow_clear=True)
+        assert e.stage == CLEAR and e.step(stage_time + 0.01) is None
+
+
+@given(st.floats(0.0, 2.0), st.floats(0.0, 2.0))
+def test_the_stopping_distance_grows_with_speed_and_covers_the_braking(v1: float, v2: float) -> None:
+    from perception.avoidance import stopping_distance
+
+    lo, hi = sorted((v1, v2))
+    assert stopping_distance(lo, 0.25, 1.0, 0.2) <= stopping_distance(hi, 0.25, 1.0, 0.2)
+    # braking from v at a over v^2 / (2 a), after v * reaction: the kinematics, by integration
+    dt, v, x = 1e-4, hi, hi * 0.25
+    while v > 0:
+        x += v * dt
+        v -= 1.0 * dt
+    assert abs(stopping_distance(hi, 0.25, 1.0, 0.2) - 0.2 - x) < 1e-3
+    assert stopping_distance(-1.0, 0.25, 1.0, 0.2) == 0.2  # reversing: the margin only

@@ -103,7 +103,8 @@ def _scenario(obstacles: list[dict] | None = None, bystanders: list[dict] | None
 def test_the_corridor_is_the_swept_disc_over_the_braking_distance_plus_the_margin() -> None:
     cfg = mission_config({})
     length = braking_distance(cfg, 0.1)
-    assert length == pytest.approx(0.45 * 0.1 + 0.45**2 / (2 * 1.5))
+    v = cfg.follow.max_speed_mps
+    assert length == pytest.approx(v * 0.1 + v**2 / (2 * 1.5))
     reach = 0.19 + FREE_MARGIN_M  # from the centre line of the sweep
     pose = (5.0, 5.0, 0.0)
 

@@ -220,7 +220,9 @@ def test_no_depth_is_unknown_not_free(box_ahead):
     fs = free_space_from_depth(half, info, CFG)
     assert fs.unknown[deg(fs) > 3].all() and not fs.unknown[deg(fs) < -3].any()
     assert fs.nearest(0.1, 0.2) == 0.0 and fs.nearest(-0.2, -0.1) == pytest.approx(1.2, abs=0.05)
-    assert not fs.clear_ahead(0.38, 0.4) and fs.best_heading(-0.6, 2.0) is None  # strict: unknown closes corridors
+    assert not fs.clear_ahead(0.38, 0.4)  # strict: the straight corridor touches the unknown half near the robot
+    # a heading picks only corridors that stay out of the unknown half beyond where the camera sees the floor
+    assert fs.best_heading(-0.6, 2.0) == pytest.approx(-0.6) and fs.best_heading(0.0, 2.0) < -0.2
     edge = bundle.depth.copy()
     edge[:, :40] = np.nan  # only the leftmost sector blinded: it still meets the corridor next to the robot
     fs = free_space_from_depth(edge, info, CFG)
@@ -243,3 +245,21 @@ def test_config_and_frame_are_checked(box_ahead):
     coarse = free_space_from_depth(bundle.depth, info, replace(CFG, stride=8))  # a coarser stride, same box
     centre = np.abs(deg(coarse)) < 4
     assert np.all(np.abs(coarse.ranges_m[centre] - 1.2) < 0.05) and not coarse.unknown.any()
+
+
+def test_the_memory_keeps_what_stays_put_not_a_body_walking_past() -> None:
+    """A box seen from the robot at rest for 1 s counts; a body 0.5 m wide crossing at 1 m/s covers each cell for
+    half a second, under the memory's 0.8 s, and none of its cells counts, however long they stay in the horizon."""
+    from perception.obstacles import ObstacleMemory
+
+    memory = ObstacleMemory()
+    assert memory.persist_s == 0.8
+    box = np.array([[1.0, y] for y in np.linspace(-0.1, 0.1, 5)])
+    for k in range(16):
+        t = k / 15
+        memory.add(t, box, (0.0, 0.0, 0.0))
+        body = np.array([[0.4, y] for y in np.linspace(-0.25, 0.25, 11)]) + [0.0, -0.8 + t]  # crossing, 0.4 m ahead
+        memory.add(t, body, (0.0, 0.0, 0.0))
+    kept = memory.points_body((0.0, 0.0, 0.0))
+    assert len(kept) and np.all(np.abs(kept[:, 0] - 1.0) < 0.06), "only the box"
+    assert ObstacleMemory(persist_s=0.0).persist_s == 0.0

@@ -153,15 +153,25 @@ def test_driver_gets_the_commands_and_the_localiser_follows_its_odometry(router,
     assert abs(commanded - final_yaw) > 0.2  # the check can tell the two apart
 
 
+def _driving(trace: Path) -> bool:
+    """Whether the trace so far has a tick that commanded motion (its last line may be half written)."""
+    if not trace.exists():
+        return False
+    for line in trace.read_text().splitlines()[:-1]:
+        if any(abs(v) > 0 for v in json.loads(line).get("cmd") or []):
+            return True
+    return False
+
+
 def test_sigterm_leaves_a_zero_command(router, tmp_path) -> None:
     out = tmp_path / "driver.json"
     driver = start_driver(router, out)
     try:
         proc, _, report = run_tracker(write_rig(tmp_path, router), tmp_path, ticks=10_000)
         deadline = time.monotonic() + 60
-        while not (report.exists() or time.monotonic() > deadline):  # the loop has started: wait a few ticks
+        while not (report.exists() or time.monotonic() > deadline):  # wait until it drives (it locks on at frame 30)
             time.sleep(0.2)
-            if (tmp_path / "trace.jsonl").exists() and len((tmp_path / "trace.jsonl").read_text().splitlines()) > 20:
+            if _driving(tmp_path / "trace.jsonl"):
                 break
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(30) == 143

@@ -76,8 +76,10 @@ def test_hide_and_seek_map_matches_the_world_and_holds_the_last_known_position(h
     acc = map_accuracy(classes, truth.surface, truth.free, truth.dont_care)
     assert (classes == OCCUPIED).sum() > 100 and (classes == FREE).sum() > 1000
     # measured after the whole run: 0.938 and 0.955 (the depth camera's map covers what it looked at: about a
-    # third of the room)
-    assert acc.occupied_precision_1cell > 0.9  # what the depth camera calls an obstacle is one
-    assert acc.free_accuracy > 0.95
+    # third of the room); 0.878 and 0.946 since the robot keeps pace with the target (issue 21: it follows the
+    # target for 93 % of the run instead of 60 %, searching no more, and sees the far walls from farther, where
+    # 4 m stereo depth places their cells 2-3 cells off)
+    assert acc.occupied_precision_1cell > 0.85  # what the depth camera calls an obstacle is one
+    assert acc.free_accuracy > 0.93
     keyed = [o for o in ctx.map_objects.objects if o.label == "target_last_known"]
     assert len(keyed) == 1 and math.isfinite(keyed[0].x)

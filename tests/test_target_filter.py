@@ -170,3 +170,18 @@ def test_covariance_stays_symmetric_positive_definite(steps):
         assert np.all(np.isfinite(kf.state))
         mean, cov = kf.predict(t + 1.0)
         assert np.all(np.linalg.eigvalsh(cov - kf.state_cov[:2, :2]) > -1e-12)  # prediction only adds uncertainty
+
+
+
+def test_the_predicted_velocity_is_the_state_s_and_grows_less_sure_with_time() -> None:
+    f = TargetFilter()
+    for k in range(20):
+        f.update(k / 15, np.array([k / 15, 0.5 * k / 15]), np.eye(2) * 0.01)
+    v0, c0 = f.predict_velocity(f.t)
+    v1, c1 = f.predict_velocity(f.t + 1.0)
+    assert np.allclose(v0, f.velocity) and np.allclose(v1, f.velocity)
+    assert np.allclose(c0, f.state_cov[2:, 2:])
+    assert np.all(np.diag(c1) > np.diag(c0))
+    # the velocity block of F P F' + Q over 1 s: P's own velocity block plus Q's (F keeps the velocity)
+    q = Q_discrete_white_noise(dim=2, dt=1.0, var=f.config.accel_std_mps2 ** 2, block_size=2, order_by_dim=False)
+    assert np.allclose(c1, f.state_cov[2:, 2:] + q[2:, 2:])

@@ -38,7 +38,7 @@ MODE_COLOURS = {  # BGR, in the order of the legend
     "detecting": (190, 190, 190), "tracking": (80, 175, 60), "approaching": (170, 190, 40),
     "reacquiring": (40, 200, 230), "avoiding": (180, 80, 160), "going_to_last_known": (30, 140, 245),
     "searching": (210, 150, 60), "lost": (40, 40, 210), "stopped": (40, 40, 40),
-    "following_fleet": (120, 200, 120), "observing": (200, 200, 120),
+    "following_fleet": (120, 200, 120), "observing": (200, 200, 120), "giving_way": (150, 220, 90),
 }
 MARGIN_L, MARGIN_R = 56, 24
 

@@ -82,12 +82,16 @@ def tick(node: py_trees.behaviour.Behaviour) -> py_trees.common.Status:
 @pytest.fixture
 def make_ctx() -> Callable[..., MissionContext]:
     """``make_ctx(settings={...}, detector=..., tracker=..., camera_kw=...)``: a robot's context on a fresh
-    blackboard, its shared components seeded, a 640x480 90-degree RGB-D camera named ``left``."""
+    blackboard, its shared components seeded, a 640x480 90-degree RGB-D camera named ``left``. The detector runs
+    in the tick (``detector.latency_ticks`` 0) unless the settings say otherwise: a behaviour's test ticks it
+    once per frame and reads what it did at once (tests/behaviours/test_background_confirm.py has the other)."""
 
     def make(settings: dict[str, Any] | None = None, detector: Any = None, tracker: Any = None,
              target_class: str = "person", pose=(0.0, 0.0, 0.0)) -> MissionContext:
         py_trees.blackboard.Blackboard.clear()
-        config = mission_config(settings or {})
+        settings = dict(settings or {})
+        settings["detector"] = {"latency_ticks": 0, **settings.get("detector", {})}
+        config = mission_config(settings)
         camera = PinholeCamera.from_hfov(640, 480, 90.0).info("left", (0.05, 0.03, 0.4), 0.0, "rgb", True)
         trk = tracker if tracker is not None else FixedTracker()
         ctx = build_context("robot", camera, config, target_class, pose,

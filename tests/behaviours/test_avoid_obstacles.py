@@ -3,8 +3,10 @@ from a synthetic z-depth image (a flat wall facing the camera at a known depth, 
 it), and over the obstacle memory (OBSTACLE_MEMORY) for what is out of view.
 
 The camera (tests/behaviours/conftest.py) is level, 0.05 m ahead of the robot centre and 0.4 m up, so a wall at
-z-depth D stands D + 0.05 m ahead of the centre. With the defaults (robot radius 0.19 m, danger_m 0.45, slow_m
-0.9) a wall up to 0.64 m ahead of the centre is in danger (D <= 0.59), up to 1.09 m in the slowing band.
+z-depth D stands D + 0.05 m ahead of the centre. With the defaults (robot radius 0.19 m, danger_m 0.2, slow_m
+0.25) the escalation starts for a wall up to 0.39 m ahead of the centre (D <= 0.34) and the steering band reaches
+0.64 m (D <= 0.59); beyond, the chosen 0.4 m/s is kept while the robot can stop in the room it has (reaction_s
+0.25, brake_decel_mps2 1.0: 0.4 m/s needs 0.38 m from its edge, 0.57 m from its centre).
 """
 
 from __future__ import annotations
@@ -20,8 +22,10 @@ from perception.obstacles import FreeSpace, ObstacleMemory, free_space_from_dept
 from tests.behaviours.conftest import Board, tick
 
 Status = py_trees.common.Status
-CHOSEN = (0.4, 0.0, 0.1)  # what Decide chose this tick (driving forward, turning a little)
+CHOSEN = (0.4, 0.0, 0.0)  # what Decide chose this tick (driving straight forward)
+TURNING = (0.4, 0.0, 0.4)  # ... or on an arc to the left, 1 m in radius
 OPEN = 5.0  # a wall beyond max_range_m (4 m): seen, and free
+STOP_AT, SLOW_AT = 0.39, 0.64  # from the robot centre (module doc)
 
 
 def free_space(ctx, left: float, right: float | None = None) -> FreeSpace:
@@ -56,12 +60,14 @@ def filtered(node, board: Board, cmd=CHOSEN, mode: str = "approaching", t: float
 def test_the_synthetic_walls_are_where_they_were_put(make_ctx) -> None:
     ctx = make_ctx()
     a = ctx.config.avoid
-    assert (a.danger_m, a.slow_m, ctx.obstacle_config.robot_radius_m) == (0.45, 0.9, 0.19)
-    width = 2 * 0.19 + 2 * a.side_margin_m
-    wall = free_space(ctx, 0.8)
-    assert wall.nearest(-0.05, 0.05) == pytest.approx(0.85, abs=0.01)
-    assert wall.clear_ahead(width, 0.19 + a.danger_m) and not wall.clear_ahead(width, 0.19 + a.slow_m)
-    assert not free_space(ctx, 0.5).clear_ahead(width, 0.19 + a.danger_m)
+    assert (a.danger_m, a.slow_m, ctx.obstacle_config.robot_radius_m) == (0.2, 0.25, 0.19)
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    stop, slow = node.reach(free_space(ctx, OPEN))
+    assert (stop, slow) == (pytest.approx(STOP_AT), pytest.approx(SLOW_AT))
+    wall = free_space(ctx, 0.5)
+    assert wall.nearest(-0.05, 0.05) == pytest.approx(0.55, abs=0.01)
+    assert node.ahead(wall, *CHOSEN[::2], 2.0) == pytest.approx(0.55, abs=0.01)
+    assert node.ahead(free_space(ctx, 0.3), *CHOSEN[::2], 2.0) == pytest.approx(0.35, abs=0.01)
     open_view = free_space(ctx, OPEN)
     assert not open_view.unknown.any() and np.isinf(open_view.ranges_m).all()
 
@@ -95,7 +101,7 @@ def test_not_driving_forward_nothing_is_filtered(make_ctx, cmd, depth: float) ->
 
 
 # ------------------------------------------------------------------------------------------------ steer
-@pytest.mark.parametrize(("left", "right", "turn"), [(3.0, 0.8, 1.0), (0.8, 3.0, -1.0)])
+@pytest.mark.parametrize(("left", "right", "turn"), [(3.0, 0.5, 1.0), (0.5, 3.0, -1.0)])
 def test_blocked_within_slow_m_slows_and_steers_toward_free_space(make_ctx, left, right, turn: float) -> None:
     ctx = make_ctx()
     node = AvoidObstacles("AvoidObstacles", ctx)
@@ -104,9 +110,9 @@ def test_blocked_within_slow_m_slows_and_steers_toward_free_space(make_ctx, left
     status, (vx, vy, wz), mode, stage = filtered(node, board)
     assert status == Status.SUCCESS
     assert mode == "avoiding" and stage == STEER
-    # slowed by how far into the slowing band the wall is: (0.85 - 0.19 - 0.45) / 0.45 of the speed
-    assert vx == pytest.approx(CHOSEN[0] * (0.85 - 0.19 - 0.45) / 0.45, abs=0.02) and vy == 0.0
-    best = free.best_heading(0.0, 0.19 + 0.9)
+    # slowed by how far into the steering band the wall is: (0.55 - 0.39) / 0.25 of the speed
+    assert vx == pytest.approx(CHOSEN[0] * (0.55 - STOP_AT) / (SLOW_AT - STOP_AT), abs=0.02) and vy == 0.0
+    best = free.best_heading(0.0, SLOW_AT)
     assert best is not None and np.sign(best) == turn
     assert wz == pytest.approx(2.0 * best) and np.sign(wz) == turn  # toward the open half
     assert "slowing, turning " + ("left" if turn > 0 else "right") in node.feedback_message
@@ -116,7 +122,7 @@ def test_blocked_within_slow_m_slows_and_steers_toward_free_space(make_ctx, left
 def test_steer_keeps_at_least_a_fifth_of_the_speed(make_ctx) -> None:
     ctx = make_ctx()
     node = AvoidObstacles("AvoidObstacles", ctx)
-    board = board_for(ctx, free_space(ctx, 3.0, 0.66))  # 0.71 m ahead: just outside danger (0.64)
+    board = board_for(ctx, free_space(ctx, 3.0, 0.38))  # 0.43 m ahead: just beyond the escalation's 0.39
     _, (vx, _, wz), mode, stage = filtered(node, board)
     assert (mode, stage) == ("avoiding", STEER)
     assert vx == pytest.approx(0.2 * CHOSEN[0]) and wz > 0
@@ -125,8 +131,8 @@ def test_steer_keeps_at_least_a_fifth_of_the_speed(make_ctx) -> None:
 def test_steer_with_no_free_heading_in_view_turns_to_the_escalations_side(make_ctx) -> None:
     ctx = make_ctx()
     node = AvoidObstacles("AvoidObstacles", ctx)
-    free = free_space(ctx, 0.8)  # a wall across the whole view
-    assert free.best_heading(0.0, 0.19 + 0.9) is None
+    free = free_space(ctx, 0.5)  # a wall across the whole view, 0.55 m ahead
+    assert free.best_heading(0.0, SLOW_AT) is None
     board = board_for(ctx, free)
     _, (vx, _, wz), mode, stage = filtered(node, board)
     assert (mode, stage) == ("avoiding", STEER)
@@ -138,22 +144,20 @@ AVOID = {"avoid": {"stop_s": 0.5, "back_off_s": 1.25}}  # binary fractions: stag
 T0, DT = 10.0, 0.125
 
 
-@pytest.mark.parametrize(("left", "right", "side"), [(3.0, 0.5, 1.0), (0.5, 3.0, -1.0)])
-def test_blocked_within_danger_m_stops_backs_off_turns_to_the_roomier_side_then_clears(
+@pytest.mark.parametrize(("left", "right", "side"), [(3.0, 0.3, 1.0), (0.3, 3.0, -1.0)])
+def test_blocked_within_the_stopping_distance_stops_backs_off_turns_to_the_roomier_side_then_clears(
         make_ctx, left: float, right: float, side: float) -> None:
     ctx = make_ctx(AVOID)
     a = ctx.config.avoid
     node = AvoidObstacles("AvoidObstacles", ctx)
-    board = board_for(ctx, free_space(ctx, left, right), t=T0)
+    board = board_for(ctx, free_space(ctx, left, right), t=T0)  # 0.35 m ahead, and it stays there
     expected = [(STOP, (0.0, 0.0, 0.0))] * 4 + [(BACK_OFF, (-a.back_off_speed_mps, 0.0, 0.0))] * 10 \
         + [(OTHER_SIDE, (0.0, 0.0, 0.9 * side))] * 10
     seen = []
     for k, (stage, cmd) in enumerate(expected):
         t = T0 + k * DT
-        if stage == OTHER_SIDE:  # turning away: the wall leaves the view
-            board[FREE_SPACE] = free_space(ctx, OPEN)
-        # Decide's choice changes under it (also not forward): the escalation owns the command anyway
-        chosen = CHOSEN if k % 2 == 0 else (0.0, 0.0, -0.4)
+        # Decide's choice changes under it: the escalation owns the command while the way is blocked
+        chosen = CHOSEN if k % 2 == 0 else TURNING
         status, got, mode, got_stage = filtered(node, board, cmd=chosen, t=t)
         assert status == Status.SUCCESS
         assert (got_stage, got, mode) == (stage, cmd, "avoiding"), t
@@ -161,17 +165,39 @@ def test_blocked_within_danger_m_stops_backs_off_turns_to_the_roomier_side_then_
         seen.append(got_stage)
     assert seen.index(BACK_OFF) * DT == a.stop_s and (seen.index(OTHER_SIDE) - seen.index(BACK_OFF)) * DT == \
         a.back_off_s
-    # stop_s + 2 * back_off_s after it began: over, and the chosen command passes again
-    status, cmd, mode, stage = filtered(node, board, t=T0 + a.stop_s + 2 * a.back_off_s)
+    # turned away, the wall leaves the view: the escalation is over at once, and the chosen command passes
+    board[FREE_SPACE] = free_space(ctx, OPEN)
+    status, cmd, mode, stage = filtered(node, board, t=T0 + len(expected) * DT)
     assert (status, cmd, mode, stage) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)
     assert not node.escalation.active
-    assert filtered(node, board, t=T0 + 3.125) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)
+
+
+def test_a_stop_ends_as_soon_as_the_path_is_clear_again(make_ctx) -> None:
+    """Someone stepped across the path 0.35 m ahead and walked on: no back-off from a free corridor."""
+    ctx = make_ctx(AVOID)
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, 0.3), t=T0)
+    assert filtered(node, board)[1:] == ((0.0, 0.0, 0.0), "avoiding", STOP)
+    board[FREE_SPACE] = free_space(ctx, OPEN)
+    assert filtered(node, board, t=T0 + DT) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)
+
+
+def test_a_back_off_ends_once_the_path_is_clear_to_the_slowing_distance(make_ctx) -> None:
+    ctx = make_ctx(AVOID)
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, 0.3), t=T0)
+    filtered(node, board)
+    assert filtered(node, board, t=T0 + 0.5)[3] == BACK_OFF
+    board[FREE_SPACE] = free_space(ctx, 0.45)  # backed off to 0.5 m: beyond the stop, inside the steering band
+    assert filtered(node, board, t=T0 + 0.625)[3] == BACK_OFF, "a margin against stopping again at once"
+    board[FREE_SPACE] = free_space(ctx, 0.7)  # 0.75 m: clear of the steering band, room to stop from 0.4 m/s
+    assert filtered(node, board, t=T0 + 0.75) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)
 
 
 def test_a_wall_still_there_after_the_escalation_starts_it_again(make_ctx) -> None:
     ctx = make_ctx(AVOID)
     node = AvoidObstacles("AvoidObstacles", ctx)
-    board = board_for(ctx, free_space(ctx, 3.0, 0.5), t=T0)
+    board = board_for(ctx, free_space(ctx, 3.0, 0.3), t=T0)
     for k in range(24):
         filtered(node, board, t=T0 + k * DT)
     assert board[AVOID_STAGE] == OTHER_SIDE
@@ -184,7 +210,7 @@ def test_a_wall_still_there_after_the_escalation_starts_it_again(make_ctx) -> No
 def test_the_tick_the_escalation_ends_does_not_drive_at_a_wall_still_in_danger(make_ctx) -> None:
     ctx = make_ctx(AVOID)
     node = AvoidObstacles("AvoidObstacles", ctx)
-    board = board_for(ctx, free_space(ctx, 3.0, 0.5), t=T0)
+    board = board_for(ctx, free_space(ctx, 3.0, 0.3), t=T0)
     for k in range(24):
         filtered(node, board, t=T0 + k * DT)
     status, (vx, _, _), mode, stage = filtered(node, board, t=T0 + 3.0)
@@ -195,7 +221,7 @@ def test_the_watchdog_stop_wins_over_a_running_escalation(make_ctx) -> None:
     """Frames went stale mid-escalation: the view it backs off on is stale too, so the robot stands still."""
     ctx = make_ctx(AVOID)
     node = AvoidObstacles("AvoidObstacles", ctx)
-    board = board_for(ctx, free_space(ctx, 0.5), t=T0)
+    board = board_for(ctx, free_space(ctx, 0.3), t=T0)
     assert filtered(node, board)[3] == STOP
     assert filtered(node, board, t=T0 + 0.75)[3] == BACK_OFF
     status, cmd, mode, stage = filtered(node, board, cmd=(0.0, 0.0, 0.0), mode="stopped", t=T0 + 1.0)
@@ -207,17 +233,18 @@ def test_the_escalation_survives_from_tick_to_tick_in_the_tree(make_ctx) -> None
     """py_trees calls initialise() on every tick after a SUCCESS: the escalation must not be reset there."""
     ctx = make_ctx(AVOID)
     node = AvoidObstacles("AvoidObstacles", ctx)
-    board = board_for(ctx, free_space(ctx, 0.5), t=T0)
+    board = board_for(ctx, free_space(ctx, 0.3), t=T0)
     assert filtered(node, board)[3] == STOP
-    board[FREE_SPACE] = free_space(ctx, OPEN)
     assert filtered(node, board, t=T0 + 0.25)[3] == STOP
     assert filtered(node, board, t=T0 + 0.5)[1:] == ((-0.15, 0.0, 0.0), "avoiding", BACK_OFF)
 
 
 # ------------------------------------------------------------------------------------------------ memory
 def remember(ctx, points_body, pose=(0.0, 0.0, 0.0), t: float = 0.0) -> ObstacleMemory:
+    """Points seen over the memory's persist_s, as a static obstacle is while the robot approaches."""
     memory = ObstacleMemory()
-    memory.add(t, np.array(points_body, dtype=float), pose)
+    for dt in (-memory.persist_s, 0.0):
+        memory.add(t + dt, np.array(points_body, dtype=float), pose)
     return memory
 
 
@@ -229,7 +256,7 @@ def test_remembered_obstacles_out_of_view_also_block(make_ctx, pose) -> None:
     assert free.blind_m > 0.45
     # a low box 0.4 m ahead of the centre, under the camera's view of the floor (blind_m about 0.58 m)
     board = board_for(ctx, free, t=T0, pose=pose)
-    board[OBSTACLE_MEMORY] = remember(ctx, [(0.4, 0.0), (0.42, 0.06), (0.4, -0.06)], pose=pose)
+    board[OBSTACLE_MEMORY] = remember(ctx, [(0.35, 0.0), (0.37, 0.06), (0.35, -0.06)], pose=pose)
     status, cmd, mode, stage = filtered(node, board, t=T0)
     assert status == Status.SUCCESS
     assert (cmd, mode, stage) == ((0.0, 0.0, 0.0), "avoiding", STOP)
@@ -240,7 +267,7 @@ def test_remembered_obstacles_beside_the_view_block_too(make_ctx) -> None:
     ctx = make_ctx()
     node = AvoidObstacles("AvoidObstacles", ctx)
     board = board_for(ctx, free_space(ctx, OPEN), t=T0)
-    board[OBSTACLE_MEMORY] = remember(ctx, [(0.3, 0.31), (0.32, 0.33), (0.28, 0.3)])  # at 46 degrees
+    board[OBSTACLE_MEMORY] = remember(ctx, [(0.25, 0.26), (0.27, 0.27), (0.24, 0.25)])  # at 46 degrees
     assert filtered(node, board)[1:] == ((0.0, 0.0, 0.0), "avoiding", STOP)
 
 
@@ -261,3 +288,75 @@ def test_an_empty_or_missing_memory_blocks_nothing(make_ctx) -> None:
     assert filtered(node, board) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)
     board[OBSTACLE_MEMORY] = None
     assert filtered(node, board) == (Status.SUCCESS, CHOSEN, "approaching", CLEAR)
+
+
+# ------------------------------------------------------------------------------------------------ depth stream
+def slab_depth(ctx, slabs) -> np.ndarray:
+    """A z-depth image of the floor and of upright slabs facing the camera, each ``(x, y_right, y_left)`` in the
+    body frame (0.8 m tall): what the camera sees of boxes and people standing square to it."""
+    cam = ctx.camera
+    mx, my, mz = cam.mount_m
+    u = (np.arange(cam.width) - cam.cx) / cam.fx  # optical x / z (right)
+    v = (np.arange(cam.height) - cam.cy) / cam.fy  # optical y / z (down)
+    depth = np.full((cam.height, cam.width), OPEN)
+    below = v > 1e-6
+    depth[below, :] = np.minimum(depth[below, :], (mz / v[below])[:, None])  # the floor
+    for x, y_lo, y_hi in slabs:
+        d = x - mx
+        if d <= 0.05:
+            continue
+        y = my - u * d  # body-frame lateral position of each column at that depth
+        h = mz - v * d
+        cols = (y >= y_lo) & (y <= y_hi)
+        rows = (h >= 0.0) & (h <= 0.8)
+        block = np.outer(rows, cols)
+        depth[block] = np.minimum(depth[block], d)
+    return depth
+
+
+def test_a_scripted_depth_stream_stops_only_for_what_blocks_the_path(make_ctx) -> None:
+    """Driving at 0.4 m/s past a box beside the path (its edge 0.32 m from the centreline: outside the robot's
+    band of 0.29 m), then a person crossing the path ahead: the robot never stops, backs off or turns away while
+    the band is free within its stopping distance, passes the box untouched, and stops for the person."""
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    half = 0.19 + ctx.config.avoid.side_margin_m
+    dt, speed = 1 / 15, 0.4
+    stages, blocked_ticks = [], []
+    for k in range(60):
+        t = k * dt
+        travelled = speed * min(t, 2.0)  # it has driven 0.8 m by the time the person crosses
+        box = (1.4 - travelled, 0.32, 0.8)  # left of the path, from 1.4 m ahead until the robot passes it
+        person_y = -1.6 + 1.2 * max(0.0, t - 2.0)  # crossing from the right at 1.2 m/s after 2 s
+        person = (1.15 - travelled, person_y - 0.25, person_y + 0.25)  # steps in 0.35 m ahead
+        slabs = [s for s in (box, person) if s[0] > 0.1]
+        depth = slab_depth(ctx, slabs)
+        if k == 0:
+            board = board_for(ctx, None, t=t)
+        board[FREE_SPACE] = free_space_from_depth(depth, ctx.camera, ctx.obstacle_config)
+        _, cmd, mode, stage = filtered(node, board, t=t)
+        in_band = [s for s in slabs if s[1] <= half and s[2] >= -half]
+        nearest = min((s[0] for s in in_band), default=np.inf)
+        stages.append(stage)
+        if stage in (STOP, BACK_OFF, OTHER_SIDE):
+            blocked_ticks.append(k)
+            assert nearest <= SLOW_AT + 0.05, f"t={t:.2f}: {stage} with the path free to {nearest:.2f} m"
+        if nearest > SLOW_AT + 0.05:
+            assert (cmd, stage) == (CHOSEN, CLEAR), f"t={t:.2f}: the box beside the path changed the command"
+        if nearest < STOP_AT - 0.05:
+            assert stage in (STOP, BACK_OFF), f"t={t:.2f}: the person {nearest:.2f} m ahead in the path must stop it"
+    assert stages[:30] == [CLEAR] * 30, "driving past the box: nothing to avoid"
+    assert blocked_ticks and stages[-1] == CLEAR, "it stopped for the person, and went on once they had passed"
+
+
+def test_a_sideways_step_is_kept_only_with_room_beside_the_robot(make_ctx) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, OPEN), t=T0)
+    step_left = (0.0, 0.4, 0.0)
+    assert filtered(node, board, cmd=step_left, mode="giving_way")[1] == step_left
+    board[OBSTACLE_MEMORY] = remember(ctx, [(0.0, 0.3), (0.05, 0.32), (-0.05, 0.31)])  # a box at its left side
+    assert filtered(node, board, cmd=step_left, mode="giving_way")[1] == (0.0, 0.0, 0.0)
+    assert node.feedback_message == "no room to step aside"
+    step_right = (0.0, -0.4, 0.0)
+    assert filtered(node, board, cmd=step_right, mode="giving_way")[1] == step_right, "the other side is free"

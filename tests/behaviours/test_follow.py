@@ -21,6 +21,7 @@ from behaviours.context import (
     TARGET_ESTIMATE,
     TARGET_RAY,
     TARGET_STATUS,
+    TARGET_VELOCITY,
 )
 from perception.fleet_fusion import FleetEstimate
 from perception.triangulation import Ray
@@ -80,7 +81,7 @@ def test_far_target_straight_ahead_drives_at_full_speed_approaching(make_ctx) ->
     f = ctx.config.follow
     status, cmd, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(4.0, 0.0), TARGET_BOX: BOX})
     assert status == Status.SUCCESS
-    assert cmd == pytest.approx((f.max_speed_mps, 0.0, 0.0))
+    assert cmd == pytest.approx((f.approach_speed_mps, 0.0, 0.0))
     assert mode == "approaching"
 
 
@@ -105,7 +106,7 @@ def test_holds_the_standoff(make_ctx, rng: float, v: float) -> None:
 def test_speed_is_scaled_by_range_below_twice_the_standoff(make_ctx) -> None:
     ctx = make_ctx({"follow": {"k_linear": 5.0}})
     _, cmd, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(2.0, 0.0)})
-    assert cmd[0] == pytest.approx(0.45 * 2.0 / 3.0)  # max_speed_mps * range / (2 * standoff)
+    assert cmd[0] == pytest.approx(ctx.config.follow.approach_speed_mps * 2.0 / 3.0)  # approach * range / 2 standoff
     assert mode == "approaching"
 
 
@@ -133,7 +134,7 @@ def test_turns_toward_the_bearing_before_driving(make_ctx, side: float) -> None:
     b = math.radians(20.0)
     _, cmd, mode, feedback = follow(ctx, **{TARGET_ESTIMATE: estimate(4.0 * math.cos(b), side * 4.0 * math.sin(b))})
     assert cmd[2] == pytest.approx(side * f.k_yaw * b)
-    assert cmd[0] == pytest.approx(f.max_speed_mps * math.cos(1.5 * b))
+    assert cmd[0] == pytest.approx(f.approach_speed_mps * math.cos(1.5 * b))
     assert mode == "approaching" and feedback.endswith(f"bearing {side * 20:.0f} deg")
     # behind it: turn, do not drive
     _, cmd, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(-3.0, side * 0.1)})
@@ -150,7 +151,7 @@ def test_backing_away_also_waits_for_the_turn(make_ctx) -> None:
 def test_mode_reacquiring_when_the_target_status_says_so(make_ctx) -> None:
     ctx = make_ctx()
     _, cmd, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(4.0, 0.0), TARGET_STATUS: "reacquiring"})
-    assert mode == "reacquiring" and cmd[0] == pytest.approx(0.45)
+    assert mode == "reacquiring" and cmd[0] == pytest.approx(ctx.config.follow.approach_speed_mps)
     _, _, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(4.0, 0.0), TARGET_STATUS: "tracking"})
     assert mode == "approaching"
 
@@ -158,7 +159,7 @@ def test_mode_reacquiring_when_the_target_status_says_so(make_ctx) -> None:
 def test_following_the_fleets_estimate_when_it_has_none_of_its_own(make_ctx) -> None:
     ctx = make_ctx()
     _, cmd, mode, _ = follow(ctx, **{FLEET_ESTIMATE: fleet_estimate(4.0, 0.0)})
-    assert mode == "following_fleet" and cmd == pytest.approx((0.45, 0.0, 0.0))
+    assert mode == "following_fleet" and cmd == pytest.approx((ctx.config.follow.approach_speed_mps, 0.0, 0.0))
     # its own estimate wins over the fleet's
     _, cmd, mode, _ = follow(ctx, **{FLEET_ESTIMATE: fleet_estimate(4.0, 0.0), TARGET_ESTIMATE: estimate(1.5, 0.0)})
     assert mode == "tracking" and cmd == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)
@@ -221,3 +222,73 @@ def test_bearing_from_the_box_of_a_camera_mounted_sideways(make_ctx) -> None:
     box = (ctx.camera.cx - 20.0, 200.0, 40.0, 120.0)  # centred in a camera looking left
     _, cmd, _, _ = follow(ctx, **{TARGET_BOX: box})
     assert cmd == pytest.approx((0.0, 0.0, ctx.config.follow.max_yaw_rate_rps))
+
+
+# ------------------------------------------------------------------------------------------------ Follow: pace
+def velocity(vx: float, vy: float, std: float = 0.05):
+    return (np.array([vx, vy]), np.eye(2) * std ** 2)
+
+
+def test_a_target_walking_away_at_the_standoff_is_followed_at_its_pace(make_ctx) -> None:
+    """At the standoff the range error is zero: without the target's own speed the robot would stand still and
+    settle wherever the lag makes the range error big enough to give 1.2 m/s."""
+    ctx = make_ctx()
+    f = ctx.config.follow
+    weight = 1.0 / (1.0 + (0.05 / f.feedforward_std_mps) ** 2)
+    _, cmd, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(f.standoff_m, 0.0), TARGET_VELOCITY: velocity(1.2, 0)})
+    assert cmd == pytest.approx((1.2 * weight, 0.0, 0.0), abs=1e-9) and cmd[0] > 1.15
+    _, cmd, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(f.standoff_m, 0.0), TARGET_VELOCITY: None})  # no pace
+    assert cmd == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)
+    _, cmd, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(4.0, 0.0), TARGET_VELOCITY: velocity(2.0, 0)})
+    assert cmd[0] == pytest.approx(f.max_speed_mps), "never past the speed limit"
+
+
+def test_a_target_walking_toward_the_robot_slows_it_and_one_walking_across_turns_it(make_ctx) -> None:
+    ctx = make_ctx()
+    f = ctx.config.follow
+    _, still, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(2.5, 0.0), TARGET_VELOCITY: None})
+    _, toward, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(2.5, 0.0), TARGET_VELOCITY: velocity(-0.5, 0)})
+    weight = 1.0 / (1.0 + (0.05 / f.feedforward_std_mps) ** 2)
+    assert still[0] == pytest.approx(f.approach_speed_mps * 2.5 / 3.0)  # the approach, range-scaled
+    assert toward[0] == pytest.approx(f.k_linear * 1.0 - 0.5 * weight)  # its speed toward the robot comes off
+    _, across, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(2.0, 0.0), TARGET_VELOCITY: velocity(0.0, 1.0)})
+    assert across[2] == pytest.approx(0.5 / (1.0 + (0.05 / f.feedforward_std_mps) ** 2), abs=1e-9)  # 1 m/s at 2 m
+
+
+def test_an_uncertain_velocity_counts_for_less(make_ctx) -> None:
+    ctx = make_ctx()
+    sure = follow(ctx, **{TARGET_ESTIMATE: estimate(1.5, 0.0), TARGET_VELOCITY: velocity(1.0, 0.0, 0.05)})[1]
+    unsure = follow(ctx, **{TARGET_ESTIMATE: estimate(1.5, 0.0), TARGET_VELOCITY: velocity(1.0, 0.0, 0.6)})[1]
+    assert sure[0] > 0.95 and unsure[0] == pytest.approx(1.0 / (1.0 + 4.0), abs=1e-9)
+
+
+# ------------------------------------------------------------------------------------------------ Follow: give way
+def test_a_target_walking_at_the_robot_makes_it_step_aside_to_its_own_side(make_ctx) -> None:
+    ctx = make_ctx()
+    f = ctx.config.follow
+    # 1.2 m ahead, walking straight back at the robot at 1 m/s, its line 0.2 m to the robot's right
+    _, cmd, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(1.2, -0.2), TARGET_VELOCITY: velocity(-1.0, 0.0)})
+    assert mode == "giving_way" and cmd[1] == pytest.approx(f.give_way_mps * (1 - 0.2 / f.give_way_clearance_m))
+    assert cmd[0] < 0.0, "and backs away"
+    # facing +y (the same geometry turned a quarter): the step is still to the robot's left, its body +y
+    _, cmd, _, _ = follow(ctx, pose=(0.0, 0.0, math.pi / 2),
+                          **{TARGET_ESTIMATE: estimate(0.2, 1.2), TARGET_VELOCITY: velocity(0.0, -1.0)})
+    assert cmd[1] > 0.3
+
+
+@pytest.mark.parametrize(("xy", "vxy"), [
+    ((1.2, 1.0), (-1.0, 0.0)),  # its line passes 1 m to the side: clear
+    ((1.2, 0.0), (1.0, 0.0)),  # walking away
+    ((1.2, 0.0), (-0.2, 0.0)),  # hardly moving
+    ((5.0, 0.0), (-1.0, 0.0)),  # it would get there in 5 s: later than the horizon
+])
+def test_no_step_aside_when_the_target_will_pass_clear(make_ctx, xy, vxy) -> None:
+    ctx = make_ctx()
+    _, cmd, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(*xy), TARGET_VELOCITY: velocity(*vxy)})
+    assert cmd[1] == 0.0 and mode != "giving_way"
+
+
+def test_give_way_off_for_a_differential_base(make_ctx) -> None:
+    ctx = make_ctx({"follow": {"give_way_mps": 0.0}})
+    _, cmd, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(1.2, -0.2), TARGET_VELOCITY: velocity(-1.0, 0.0)})
+    assert cmd[1] == 0.0

@@ -51,6 +51,9 @@ def _sectors(free, lo_deg: float, hi_deg: float) -> np.ndarray:
 
 
 def _obstacles(make_ctx, settings=None, pose=(0.0, 0.0, 0.0)):
+    """A cell counts from its first sighting here (memory_persist_s 0): each test shows the memory one view."""
+    settings = dict(settings or {})
+    settings["avoid"] = {"memory_persist_s": 0.0, **settings.get("avoid", {})}
     ctx = make_ctx(settings, pose=pose)
     node, bb = MapObstacles("MapObstacles", ctx), Board(ctx)
     bb[ROBOT_POSE] = np.array(pose, float)

@@ -83,7 +83,7 @@ def test_go_to_last_known_drives_toward_it_and_faces_it(make_ctx) -> None:
     board = lost_board(ctx, last_known=(3.0, 0.0))
     at(board, 0.0)
     assert tick(node) == Status.RUNNING
-    assert board[MODE] == "going_to_last_known" and board[CMD_VELOCITY] == (f.max_speed_mps, 0.0, 0.0)
+    assert board[MODE] == "going_to_last_known" and board[CMD_VELOCITY] == (ctx.config.recovery.max_speed_mps, 0.0, 0.0)
     assert node.feedback_message == "3.00 m to the last known position"
     board[TARGET_LAST_KNOWN] = (np.array([0.0, 3.0]), 0.0)  # to the left: turn first, no speed yet
     assert tick(node) == Status.RUNNING
@@ -174,7 +174,7 @@ def test_a_free_last_known_position_is_the_goal(make_ctx) -> None:
     board[MAP_GRID] = occupy(free_grid(), -4.0, 3.0, -3.0, 4.0)  # a wall elsewhere
     at(board, 0.0)
     assert tick(node) == Status.RUNNING
-    assert board[CMD_VELOCITY] == pytest.approx((0.45, 0.0, 0.0), abs=1e-9)
+    assert board[CMD_VELOCITY] == pytest.approx((ctx.config.recovery.max_speed_mps, 0.0, 0.0), abs=1e-9)
     assert node.feedback_message == "2.00 m to the last known position"
 
 
