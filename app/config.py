@@ -54,6 +54,9 @@ class TrackingConfig:
     # tuning split), the same person 0.43 and up on 95 % of frame pairs, other people at most 0.26
     appearance_min: float = 0.4
     gate_m: float = 1.2  # ... and lie this close to where the target filter predicts it
+    # ... or, once the prediction is stale (target.coast_s), within a walk at this speed from where it was last
+    # measured: a brisk walk, faster than any target in the scenario families
+    reach_speed_mps: float = 1.8
     resize_ratio: float = 0.2  # re-initialise KCF when the detection's size differs by more than this
 
 
@@ -83,6 +86,10 @@ class FollowConfig:
     k_feedforward: float = 1.0
     feedforward_std_mps: float = 0.3
     rotate_only: bool = False  # keep the target centred without driving (Luo experiment 1)
+    # hold the standoff at least as far as the whole target fits in the camera's view (a person 1.75 m tall, a
+    # camera 0.4 m up with a 74-degree vertical view: 1.9 m): nearer, its head leaves the image, the tracker's
+    # patch is half a torso, and a turn of the person is a new look the verification refuses
+    keep_in_view: bool = True
 
 
 @dataclass(frozen=True)

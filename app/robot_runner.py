@@ -52,6 +52,7 @@ from perception.trackers.registry import create_tracker
 from perception.verification import AppearanceModel, TrackVerifier, VerifierConfig
 
 TARGET_RADIUS_M = {"robot": 0.19, "person": 0.13}
+TARGET_HEIGHT_M = {"robot": 0.5, "person": 1.75}  # follow.keep_in_view: the whole target in the camera's view
 
 
 def build_context(robot: str, camera: CameraInfo, config: MissionConfig, target_class: str,
@@ -81,6 +82,7 @@ def build_context(robot: str, camera: CameraInfo, config: MissionConfig, target_
                                                          accel_std_mps2=config.target.accel_std_mps2)),
         obstacle_config=ObstacleConfig(), obstacle_memory=ObstacleMemory(persist_s=config.avoid.memory_persist_s),
         target_class=target_class, target_radius_m=TARGET_RADIUS_M.get(target_class, 0.15),
+        target_height_m=TARGET_HEIGHT_M.get(target_class, 1.0),
         ranging=_ranging(config, cameras or {camera.name: camera}), cameras=dict(cameras or {camera.name: camera}),
         **_map_layers(config, start_pose),
     )

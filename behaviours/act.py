@@ -118,6 +118,17 @@ class Follow(MissionBehaviour):
              FLEET_ASSIGNMENT)
     WRITES = (CMD_VELOCITY, MODE)
 
+    def standoff(self) -> float:
+        """``follow.standoff_m``, or farther when the whole target would not fit in the camera's view nearer
+        (``follow.keep_in_view``; a level pinhole camera: the top of the target at the top of the image)."""
+        f, cam = self.ctx.config.follow, self.ctx.camera
+        if not f.keep_in_view or cam.model != "pinhole" or not cam.fy:
+            return f.standoff_m
+        half_v = math.atan((cam.height / 2.0) / float(cam.fy))
+        above = self.ctx.target_height_m - float(cam.mount_m[2])
+        fits = (above / math.tan(half_v) if above > 0 else 0.0) + float(cam.mount_m[0]) + self.ctx.target_radius_m
+        return max(f.standoff_m, fits + 0.1)
+
     def feedforward(self, pose: np.ndarray, xy, rng: float) -> tuple[float, float]:
         """The target's own motion as (speed away from the robot, bearing rate), from the filter's velocity,
         weighted down as its uncertainty grows past ``feedforward_std_mps``; (0, 0) without one."""
@@ -181,14 +192,15 @@ class Follow(MissionBehaviour):
             away, turn = self.feedforward(pose, est[0], rng)
         wz = float(np.clip(f.k_yaw * bearing + turn, -f.max_yaw_rate_rps, f.max_yaw_rate_rps))
         v = 0.0
+        standoff = self.standoff()
         if rng is not None and not f.rotate_only and not observing:
             if rng < f.min_distance_m:  # too close: back away, faster from a target walking at it
                 v = -min(f.max_reverse_mps, max(0.3, -away))
             else:
                 # near the standoff it creeps in, unless the target walks away: then it keeps pace
                 v_max = min(f.max_speed_mps,
-                            max(away, 0.0) + f.approach_speed_mps * min(1.0, rng / (2.0 * f.standoff_m)))
-                v = float(np.clip(away + f.k_linear * (rng - f.standoff_m), -f.max_reverse_mps, v_max))
+                            max(away, 0.0) + f.approach_speed_mps * min(1.0, rng / (2.0 * standoff)))
+                v = float(np.clip(away + f.k_linear * (rng - standoff), -f.max_reverse_mps, v_max))
             v *= max(0.0, math.cos(min(abs(bearing) * 1.5, math.pi / 2)))  # turn to it before driving at it
         # drive along the camera axis only: the path the robot sweeps is then the one its camera checks; the one
         # exception is stepping aside for a target walking at it
@@ -203,7 +215,7 @@ class Follow(MissionBehaviour):
             mode = "observing"
         elif status == "reacquiring":
             mode = "reacquiring"
-        elif rng is not None and rng > f.standoff_m + 0.4 and not f.rotate_only:
+        elif rng is not None and rng > standoff + 0.4 and not f.rotate_only:
             mode = "approaching"
         else:
             mode = "tracking"

@@ -89,6 +89,7 @@ class MissionContext:
     obstacle_config: Any  # perception.obstacles.ObstacleConfig
     target_class: str  # "person" | "robot"
     target_radius_m: float  # near surface to body centre, for projection
+    target_height_m: float = 1.0  # how tall the target class stands (follow.keep_in_view)
     obstacle_memory: Any = None  # perception.obstacles.ObstacleMemory (seeds OBSTACLE_MEMORY)
     ranging: Any = None  # perception.ranging.base.RangingSource
     cameras: dict[str, CameraInfo] = field(default_factory=dict)  # all of the robot's cameras, by name

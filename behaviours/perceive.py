@@ -202,18 +202,28 @@ def _class_detections(ctx, detections) -> list:
 
 
 def _predicted_pixel_ok(ctx, bb_get, box) -> bool:
-    """Does a box lie where the target filter predicts the target (in the world, through depth)?"""
+    """Does a box lie where the target can be (in the world, through depth)? While the target filter's prediction
+    is fresh (``target.coast_s``), near that prediction; after, within a walk of ``tracking.reach_speed_mps`` from
+    where it was last measured: a prediction run on for seconds says nothing of a target that turned back, and
+    would veto the right detection for as long."""
     frame, pose = bb_get(FRAME), bb_get(ROBOT_POSE)
-    pred = ctx.target_filter.predict(frame.t) if ctx.target_filter.estimate() is not None else None
-    if pred is None or frame.depth is None:
+    tf = ctx.target_filter
+    if tf.estimate() is None or frame.depth is None:
         return True
     sample = box_depth(frame.depth, box)
     if sample is None:
         return True  # nothing to contradict it
     est = project_box(box, sample, ctx.camera, pose, surface_offset_m=ctx.target_radius_m)
-    mean, cov = pred
-    gate = ctx.config.tracking.gate_m + 2.0 * math.sqrt(max(np.trace(np.asarray(cov)), 0.0))
-    return float(np.hypot(*(np.asarray(est.xy) - np.asarray(mean)))) <= gate
+    cfg = ctx.config.tracking
+    if estimate_is_fresh(tf.time_since_update(frame.t), ctx.config.target):
+        mean, cov = tf.predict(frame.t)
+        gate = cfg.gate_m + 2.0 * math.sqrt(max(np.trace(np.asarray(cov)), 0.0))
+        return float(np.hypot(*(np.asarray(est.xy) - np.asarray(mean)))) <= gate
+    last = bb_get(TARGET_LAST_KNOWN)
+    if last is None:
+        return True
+    reach = cfg.gate_m + cfg.reach_speed_mps * max(0.0, frame.t - float(last[1]))
+    return float(np.hypot(*(np.asarray(est.xy) - np.asarray(last[0])))) <= reach
 
 
 class ConfirmLock(MissionBehaviour):
@@ -228,7 +238,7 @@ class ConfirmLock(MissionBehaviour):
     box as it is (the track it replaces was wrong, its motion with it), a few pixels behind at walking pace.
     """
 
-    READS = (FRAME, TARGET_BOX, ROBOT_POSE, TRACKER)
+    READS = (FRAME, TARGET_BOX, ROBOT_POSE, TRACKER, TARGET_LAST_KNOWN)
     WRITES = (TARGET_BOX, TARGET_SOURCE, DETECTIONS, BODIES)
 
     def update(self) -> Status:
@@ -300,7 +310,7 @@ class ConfirmLock(MissionBehaviour):
 class Acquire(MissionBehaviour):
     """Detect, choose the target among the detections, and (re-)initialise the tracker on it."""
 
-    READS = (FRAME, CLOCK, ROBOT_POSE, TARGET_EVER_SEEN, TARGET_STATUS)
+    READS = (FRAME, CLOCK, ROBOT_POSE, TARGET_EVER_SEEN, TARGET_STATUS, TARGET_LAST_KNOWN)
     WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_LOCKED, DETECTIONS, BODIES, TARGET_EVER_SEEN, TARGET_STATUS,
               TARGET_LAST_SEEN_T, TRACKER)
 

@@ -31,6 +31,13 @@ Status = py_trees.common.Status
 BOX = (300.0, 200.0, 40.0, 120.0)
 
 
+@pytest.fixture
+def make_ctx(make_ctx):
+    """A robot target: it fits in the camera's view at the 1.5 m standoff, which these tests hold it at (a
+    person's standoff: test_a_person_is_followed_as_far_as_they_fit_in_view)."""
+    return lambda settings=None, **kw: make_ctx(settings, **{"target_class": "robot", **kw})
+
+
 def estimate(x: float, y: float):
     return (np.array([x, y]), np.eye(2) * 0.01)
 
@@ -292,3 +299,17 @@ def test_give_way_off_for_a_differential_base(make_ctx) -> None:
     ctx = make_ctx({"follow": {"give_way_mps": 0.0}})
     _, cmd, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(1.2, -0.2), TARGET_VELOCITY: velocity(-1.0, 0.0)})
     assert cmd[1] == 0.0
+
+
+def test_a_person_is_followed_as_far_as_they_fit_in_view(make_ctx) -> None:
+    """The test camera: 0.4 m up, 0.05 m ahead, 640x480 at 90 degrees (73.7 degrees vertically). A person 1.75 m
+    tall fits from 1.35 / tan(36.87 deg) = 1.8 m of the lens: the standoff is 1.8 + 0.05 + 0.13 (the body's
+    near surface to its centre) + 0.1 = 2.08 m; a robot target fits at the configured 1.5 m."""
+    person = make_ctx(target_class="person")
+    node = Follow("Follow", person)
+    assert node.standoff() == pytest.approx(2.08, abs=0.005)
+    _, cmd, mode, _ = follow(person, **{TARGET_ESTIMATE: estimate(2.08, 0.0), TARGET_VELOCITY: None})
+    assert cmd == pytest.approx((0.0, 0.0, 0.0), abs=1e-3) and mode == "tracking"
+    assert Follow("Follow", make_ctx()).standoff() == 1.5
+    off = make_ctx({"follow": {"keep_in_view": False}}, target_class="person")
+    assert Follow("Follow", off).standoff() == 1.5
