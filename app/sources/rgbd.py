@@ -10,7 +10,6 @@ sees only the colour image, with its depth map.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
 
 import cv2
@@ -20,8 +19,8 @@ from app.sources.base import Read, ReadFailed, SourceError, is_device
 from app.sources.images import ImagesSource
 from app.sources.stereo_pair import read_in_step
 from app.sources.stereo_sbs import open_frames
-from app.sources.thermal_y16 import as_y16
-from app.sources.video import VideoSource, open_capture
+from app.sources.thermal_y16 import Raw16Device
+from app.sources.video import VideoSource
 
 
 class DepthImages(ImagesSource):
@@ -48,30 +47,16 @@ class DepthImages(ImagesSource):
         return k / self.rate_hz, {self.camera: img}
 
 
-class DepthDevice(VideoSource):
+class DepthDevice(Raw16Device):
     """A V4L2 depth node: ``Z16 `` frames, 16-bit units of the camera's depth scale."""
 
     def __init__(self, camera: str, source: str | int, rate_hz: float, open_timeout_s: float = 5.0,
                  read_timeout_s: float = 1.0) -> None:
-        self.names = (camera,)
-        self.camera, self.source, self.rate_hz = camera, source, float(rate_hz)
-        self.device = True
-        setup = ((cv2.CAP_PROP_FOURCC, float(cv2.VideoWriter.fourcc(*"Z16 "))), (cv2.CAP_PROP_CONVERT_RGB, 0.0))
-        self.cap = open_capture(camera, source, open_timeout_s, read_timeout_s, setup)
-        self.fps, self.n_frames, self.index = self.rate_hz, 0, 0
-        self.width = int(self.cap.get(cv2.CAP_PROP_FRAME_WIDTH))
-        self.height = int(self.cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
-        self.t0 = time.monotonic()
+        super().__init__(camera, source, rate_hz, "Z16 ", open_timeout_s, read_timeout_s)
 
     def read(self) -> Read:
-        got = self.grab()
-        if got is None:
-            return None
-        t, frame = got
-        try:
-            return t, {self.camera: as_y16(frame, self.width, self.height)}
-        except ValueError as exc:
-            raise ReadFailed(f"camera {self.camera!r}: {exc}") from None
+        got = self.read_raw()
+        return None if got is None else (got[0], {self.camera: got[1]})
 
 
 class RgbdSource:

@@ -12,7 +12,7 @@ import time
 import cv2
 import numpy as np
 
-from app.sources.base import Read, SourceError
+from app.sources.base import Read, ReadFailed, SourceError
 from app.sources.video import VideoSource, open_capture
 
 
@@ -40,7 +40,35 @@ def as_y16(frame: np.ndarray, width: int, height: int) -> np.ndarray:
     return flat.view(np.uint16).reshape(height, width)
 
 
-class ThermalY16Source(VideoSource):
+class Raw16Device(VideoSource):
+    """A V4L2 node that gives 16-bit pixels (``fourcc``: ``Y16 `` radiometric thermal, ``Z16 `` depth), asked for
+    with ``CONVERT_RGB`` off and timed by the wall clock; ``read_raw`` gives each frame as (height, width)
+    uint16, and a frame of the wrong size is a skipped frame (``ReadFailed``), not the end of the camera."""
+
+    def __init__(self, camera: str, source: str | int, rate_hz: float, fourcc: str, open_timeout_s: float = 5.0,
+                 read_timeout_s: float = 1.0) -> None:
+        self.names = (camera,)
+        self.camera, self.source, self.rate_hz = camera, source, float(rate_hz)
+        self.device = True  # timed by the wall clock
+        setup = ((cv2.CAP_PROP_FOURCC, float(cv2.VideoWriter.fourcc(*fourcc))), (cv2.CAP_PROP_CONVERT_RGB, 0.0))
+        self.cap = open_capture(camera, source, open_timeout_s, read_timeout_s, setup)
+        self.fps, self.n_frames, self.index = self.rate_hz, 0, 0
+        self.width = int(self.cap.get(cv2.CAP_PROP_FRAME_WIDTH))
+        self.height = int(self.cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+        self.t0 = time.monotonic()
+
+    def read_raw(self) -> tuple[float, np.ndarray] | None:
+        got = self.grab()
+        if got is None:
+            return None
+        t, frame = got
+        try:
+            return t, as_y16(frame, self.width, self.height)
+        except ValueError as exc:
+            raise ReadFailed(f"camera {self.camera!r}: {exc}") from None
+
+
+class ThermalY16Source(Raw16Device):
     modality = "thermal"
 
     def __init__(self, camera: str, source: str | int, rate_hz: float,
@@ -49,23 +77,11 @@ class ThermalY16Source(VideoSource):
         if len(temp_range_c) != 2 or not float(temp_range_c[1]) > float(temp_range_c[0]):
             raise SourceError(f"camera {camera!r}: temp_range_c must be [low, high] with high > low")
         self.temp_range_c = (float(temp_range_c[0]), float(temp_range_c[1]))
-        self.names = (camera,)
-        self.camera, self.source, self.rate_hz = camera, source, float(rate_hz)
-        self.device = True  # timed by the wall clock
-        setup = ((cv2.CAP_PROP_FOURCC, float(cv2.VideoWriter.fourcc(*"Y16 "))), (cv2.CAP_PROP_CONVERT_RGB, 0.0))
-        self.cap = open_capture(camera, source, open_timeout_s, read_timeout_s, setup)
-        self.fps, self.n_frames, self.index = self.rate_hz, 0, 0
-        self.width = int(self.cap.get(cv2.CAP_PROP_FRAME_WIDTH))
-        self.height = int(self.cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
-        self.t0 = time.monotonic()
+        super().__init__(camera, source, rate_hz, "Y16 ", open_timeout_s, read_timeout_s)
 
     def read(self) -> Read:
-        got = self.grab()
+        got = self.read_raw()
         if got is None:
             return None
-        t, frame = got
-        try:
-            temp = celsius_from_centikelvin(as_y16(frame, self.width, self.height))
-        except ValueError as exc:
-            raise SourceError(f"camera {self.camera!r}: {exc}") from None
-        return t, {self.camera: grey_from_celsius(temp, self.temp_range_c)}
+        t, raw = got
+        return t, {self.camera: grey_from_celsius(celsius_from_centikelvin(raw), self.temp_range_c)}
