@@ -17,10 +17,9 @@ import numpy as np
 
 from app.sources.base import Read, ReadFailed, SourceError, is_device
 from app.sources.images import ImagesSource
-from app.sources.stereo_pair import read_in_step
+from app.sources.stereo_pair import InStep
 from app.sources.stereo_sbs import open_frames
 from app.sources.thermal_y16 import Raw16Device
-from app.sources.video import VideoSource
 
 
 class DepthImages(ImagesSource):
@@ -59,32 +58,15 @@ class DepthDevice(Raw16Device):
         return None if got is None else (got[0], {self.camera: got[1]})
 
 
-class RgbdSource:
-    modality = "rgb"
-
+class RgbdSource(InStep):
     def __init__(self, camera: str, source: Sequence[str | int], rate_hz: float, read_timeout_s: float = 1.0) -> None:
         if isinstance(source, str | int) or len(source) != 2:
             raise SourceError(f"camera {camera!r}: source must be two, [colour, depth], got {source!r}")
         self.camera = camera
         self.names = (camera, f"{camera}_depth")
-        self.sides: list[ImagesSource | VideoSource] = []
         colour, depth = source
-        try:
-            self.sides.append(open_frames(camera, colour, rate_hz, read_timeout_s))
-            self.sides.append(DepthDevice(camera, depth, rate_hz, read_timeout_s=read_timeout_s) if is_device(depth)
-                              else DepthImages(camera, str(depth), rate_hz))
-        except BaseException:
-            self.close()
-            raise
-
-    def read(self) -> Read:
-        """Both sides every tick; either failing skips the frame, either ending ends the camera."""
-        got = read_in_step(self.sides)
-        if got is None:
-            return None
-        (t, colour), (_, depth) = got
-        return t, {self.names[0]: colour[self.camera], self.names[1]: depth[self.camera]}
-
-    def close(self) -> None:
-        for side in self.sides:
-            side.close()
+        self.open_sides([
+            lambda: open_frames(camera, colour, rate_hz, read_timeout_s),
+            lambda: DepthDevice(camera, depth, rate_hz, read_timeout_s=read_timeout_s) if is_device(depth)
+            else DepthImages(camera, str(depth), rate_hz),
+        ])

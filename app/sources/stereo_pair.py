@@ -9,7 +9,7 @@ end ends the pair.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from app.sources.base import Images, Read, ReadFailed, SourceError
 from app.sources.images import ImagesSource
@@ -35,9 +35,37 @@ def read_in_step(sides: Sequence[ImagesSource | VideoSource]) -> list[tuple[floa
     return got  # type: ignore[return-value]
 
 
-class StereoPair:
-    modality = "rgb"
+class InStep:
+    """A camera made of two captures read together (``read_in_step``), one image from each under ``names``."""
 
+    modality = "rgb"
+    camera: str
+    names: tuple[str, ...]
+
+    def open_sides(self, openers: Sequence[Callable[[], ImagesSource | VideoSource]]) -> None:
+        """Open every side, closing those already open if one fails."""
+        self.sides: list[ImagesSource | VideoSource] = []
+        try:
+            for opener in openers:
+                self.sides.append(opener())
+        except BaseException:
+            self.close()
+            raise
+
+    def read(self) -> Read:
+        """Both sides every tick; either failing skips the frame, either ending ends the camera."""
+        got = read_in_step(self.sides)
+        if got is None:
+            return None
+        (t, first), (_, second) = got
+        return t, {self.names[0]: first[self.camera], self.names[1]: second[self.camera]}
+
+    def close(self) -> None:
+        for side in getattr(self, "sides", []):
+            side.close()
+
+
+class StereoPair(InStep):
     def __init__(self, camera: str, source: Sequence[str | int], rate_hz: float, names: tuple[str, ...] = (),
                  read_timeout_s: float = 1.0) -> None:
         if isinstance(source, str | int) or len(source) != 2:
@@ -46,21 +74,4 @@ class StereoPair:
             raise SourceError(f"camera {camera!r}: names must be two, the left and the right image's")
         self.names = tuple(names) or (f"{camera}_left", f"{camera}_right")
         self.camera = camera
-        self.sides: list[ImagesSource | VideoSource] = []
-        try:
-            for s in source:
-                self.sides.append(open_frames(camera, s, rate_hz, read_timeout_s))
-        except BaseException:
-            self.close()
-            raise
-
-    def read(self) -> Read:
-        got = read_in_step(self.sides)
-        if got is None:
-            return None
-        (t, left), (_, right) = got
-        return t, {self.names[0]: left[self.camera], self.names[1]: right[self.camera]}
-
-    def close(self) -> None:
-        for side in self.sides:
-            side.close()
+        self.open_sides([lambda s=s: open_frames(camera, s, rate_hz, read_timeout_s) for s in source])
