@@ -103,6 +103,7 @@ class AvoidConfig:
 
     danger_m: float = 0.2  # clearance kept (from the robot's edge): nearer, on its path, stop and escalate
     slow_m: float = 0.25  # beyond danger_m: slow down and steer around
+    steer_horizon_s: float = 1.0  # ... when the chosen speed would reach danger_m within this long
     reaction_s: float = 0.25
     brake_decel_mps2: float = 1.0
     stop_s: float = 0.6
@@ -122,6 +123,12 @@ class RecoveryConfig:
     search_yaw_rate_rps: float = 0.7
     search_s: float = 14.0  # the whole search (left, right, wide sweep)
     attempts: int = 1  # go to the last known position and search this many times before holding "lost"
+    # drive there along the shortest path on the map (perception.mapping.planner), kept plan_clearance_m off
+    # what the map shows occupied, re-planned every replan_s, steering at the point lookahead_m on along it
+    plan: bool = True
+    plan_clearance_m: float = 0.15
+    replan_s: float = 1.0
+    lookahead_m: float = 0.8
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from behaviours.context import (
     MAP_GRID,
     MODE,
     OBSTACLE_MEMORY,
+    RECOVERY_PATH,
     ROBOT_POSE,
     TARGET_BOX,
     TARGET_ESTIMATE,
@@ -35,6 +36,7 @@ from behaviours.context import (
     MissionBehaviour,
 )
 from perception.avoidance import CLEAR, SLOW, STEER, AvoidEscalation, safe_speed, stopping_distance
+from perception.mapping.planner import PlannerConfig, Replanner
 from perception.obstacles import path_distance
 from perception.target_state import LOST
 
@@ -115,8 +117,29 @@ class Follow(MissionBehaviour):
     """
 
     READS = (TARGET_BOX, TARGET_ESTIMATE, TARGET_VELOCITY, ROBOT_POSE, TARGET_STATUS, TARGET_RAY, FLEET_ESTIMATE,
-             FLEET_ASSIGNMENT)
-    WRITES = (CMD_VELOCITY, MODE)
+             FLEET_ASSIGNMENT, MAP_GRID, CLOCK)
+    WRITES = (CMD_VELOCITY, MODE, RECOVERY_PATH)
+
+    def __init__(self, name: str, ctx) -> None:
+        super().__init__(name, ctx)
+        self.route = _replanner(ctx.config.recovery)
+
+    def round_obstacle(self, pose: np.ndarray, xy, rng: float, standoff: float) -> np.ndarray | None:
+        """Where to steer for a target out of sight behind what the map shows occupied: a point on the shortest
+        path round it (``perception.mapping.planner``); None when the way is open, or the map has no path."""
+        grid = self.get(MAP_GRID)
+        if grid is None or not self.ctx.config.recovery.plan or self.get(TARGET_BOX) is not None \
+                or rng <= standoff + 0.3:
+            self.route.reset()
+            return None
+        xy = np.asarray(xy, dtype=np.float64)
+        short = pose[:2] + (xy - pose[:2]) * max(0.0, rng - self.ctx.target_radius_m - 0.2) / rng
+        if not grid.occupied_along(pose[:2], short):
+            self.route.reset()
+            return None
+        aim = self.route.aim(grid, pose[:2], xy, self.ctx.obstacle_config.robot_radius_m, self.get(CLOCK, 0.0))
+        self.set(RECOVERY_PATH, self.route.path)
+        return aim
 
     def standoff(self) -> float:
         """``follow.standoff_m``, or farther when the whole target would not fit in the camera's view nearer
@@ -188,11 +211,15 @@ class Follow(MissionBehaviour):
         assigned = (self.get(FLEET_ASSIGNMENT) or {}).get("target")
         observing = assigned is not None and assigned != self.ctx.robot
         away = turn = 0.0
+        standoff = self.standoff()
+        detour = None
         if est is not None and rng is not None:
             away, turn = self.feedforward(pose, est[0], rng)
+            detour = None if observing or f.rotate_only else self.round_obstacle(pose, est[0], rng, standoff)
+            if detour is not None:  # out of sight behind an obstacle: steer along the path round it
+                bearing, turn = body_frame(pose, detour)[1], 0.0
         wz = float(np.clip(f.k_yaw * bearing + turn, -f.max_yaw_rate_rps, f.max_yaw_rate_rps))
         v = 0.0
-        standoff = self.standoff()
         if rng is not None and not f.rotate_only and not observing:
             if rng < f.min_distance_m:  # too close: back away, faster from a target walking at it
                 v = -min(f.max_reverse_mps, max(0.3, -away))
@@ -209,6 +236,8 @@ class Follow(MissionBehaviour):
         status = self.get(TARGET_STATUS)
         if abs(vy) > 0.05:
             mode = "giving_way"
+        elif detour is not None:
+            mode = "going_round"
         elif from_fleet:
             mode = "following_fleet"
         elif observing:
@@ -242,10 +271,23 @@ class TimedStage(MissionBehaviour):
 
 
 class GoToLastKnown(TimedStage):
-    """Drive to where the target was last measured (facing it), stopping short; done on arrival or timeout."""
+    """Drive to where the target was last measured, stopping short; done on arrival or timeout.
+
+    With a map, it drives along the shortest path on the map that keeps clear of what the map shows occupied
+    (``perception.mapping.planner``), re-planned every ``replan_s`` as the map fills in: where the target was
+    is behind an obstacle as often as not. Without a map, or with no path on it, it drives straight there and
+    leaves the obstacles to AvoidObstacles."""
 
     READS = (CLOCK, TARGET_LAST_KNOWN, ROBOT_POSE, MAP_GRID)
-    WRITES = (CMD_VELOCITY, MODE)
+    WRITES = (CMD_VELOCITY, MODE, RECOVERY_PATH)
+
+    def __init__(self, name: str, ctx) -> None:
+        super().__init__(name, ctx)
+        self.route = _replanner(ctx.config.recovery)
+
+    def initialise(self) -> None:
+        super().initialise()
+        self.route.reset()
 
     def update(self) -> Status:
         r = self.ctx.config.recovery
@@ -260,18 +302,36 @@ class GoToLastKnown(TimedStage):
         if grid is not None and grid.is_occupied(goal):  # measured on an obstacle's face: go to free floor by it
             free = grid.nearest_free(goal, max_radius_m=1.0, clearance_m=0.2)
             goal = goal if free is None else free
-        rng, bearing = body_frame(self.get(ROBOT_POSE), goal)
+        pose = self.get(ROBOT_POSE)
+        rng, _ = body_frame(pose, goal)
         if rng <= r.arrive_m:
             self.feedback_message = "arrived"
             return Status.SUCCESS
+        aim, how = goal, ""
+        if grid is not None and r.plan:
+            on_path = self.route.aim(grid, pose[:2], goal, self.ctx.obstacle_config.robot_radius_m,
+                                     self.get(CLOCK, 0.0))
+            self.set(RECOVERY_PATH, self.route.path)
+            path = self.route.path
+            if on_path is None:
+                aim, how = goal, " (no path on the map: straight there)"
+            else:
+                aim = on_path
+                how = f", round an obstacle ({path.length_m:.1f} m path)" if len(path.points) > 2 else ""
+        _, bearing = body_frame(pose, aim)
         f = self.ctx.config.follow
         v = min(r.max_speed_mps, 0.6 * (rng - r.arrive_m) + 0.1) * max(0.0, math.cos(min(abs(bearing) * 1.5,
                                                                                            math.pi / 2)))
         wz = float(np.clip(f.k_yaw * bearing, -f.max_yaw_rate_rps, f.max_yaw_rate_rps))
         self.set(CMD_VELOCITY, (v, 0.0, wz))
         self.set(MODE, "going_to_last_known")
-        self.feedback_message = f"{rng:.2f} m to the last known position"
+        self.feedback_message = f"{rng:.2f} m to the last known position{how}"
         return Status.RUNNING
+
+
+def _replanner(r) -> Replanner:
+    """A path planner on the recovery config's settings."""
+    return Replanner(PlannerConfig(clearance_m=r.plan_clearance_m), replan_s=r.replan_s, lookahead_m=r.lookahead_m)
 
 
 class Search(TimedStage):
@@ -370,7 +430,8 @@ class AvoidObstacles(MissionBehaviour):
 
     - Something on the path within ``danger_m`` of the robot's edge: the escalation of ``perception.avoidance``
       (stop, back off, turn to the other side) owns the command until it is over or the way is free again.
-    - Within ``slow_m`` beyond that: slow down and turn toward free space (stage ``steer``, mode ``avoiding``).
+    - Within ``slow_m`` beyond that, when the chosen speed would reach the ``danger_m`` band within
+      ``steer_horizon_s``: slow down and turn toward free space (stage ``steer``, mode ``avoiding``).
     - Farther: drive no faster than the robot can stop in the room it has, after its reaction time, braking at
       ``brake_decel_mps2`` (stage ``slow``; the chosen mode stays: it is still following, only slower).
     """
@@ -453,7 +514,9 @@ class AvoidObstacles(MissionBehaviour):
             left, right = free.nearest(0.05, 1.0), free.nearest(-1.0, -0.05)
             self.escalation.start(self.get(CLOCK, 0.0), 1.0 if left >= right else -1.0)
             return self._escalate()
-        if ahead <= slow:
+        # steer only for what the chosen speed reaches within steer_horizon_s: a robot creeping up to its standoff
+        # beside a box keeps facing its target (the speed cap below still holds it to what it can stop in)
+        if ahead <= slow and vx * a.steer_horizon_s >= ahead - stop:
             best = free.best_heading(0.0, slow)
             turn = self.escalation.side if best is None else (1.0 if best >= 0 else -1.0)
             scale = max(0.2, min(1.0, (ahead - stop) / max(slow - stop, 1e-6)))

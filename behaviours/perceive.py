@@ -30,6 +30,7 @@ from behaviours.context import (
     PER_FRAME,
     ROBOT_COV,
     ROBOT_POSE,
+    STATIC_SPACE,
     TARGET_BOX,
     TARGET_DEPTH,
     TARGET_ESTIMATE,
@@ -433,7 +434,7 @@ class MapObstacles(MissionBehaviour):
     """
 
     READS = (FRAME, TARGET_BOX, ROBOT_POSE, TARGET_DEPTH, BODIES)
-    WRITES = (FREE_SPACE, OBSTACLE_MEMORY)  # adds to the memory
+    WRITES = (FREE_SPACE, STATIC_SPACE, OBSTACLE_MEMORY)  # adds to the memory
 
     BODY_BOXES_S = 0.5  # a detector's boxes stand for the bodies this long after it ran (it runs every few frames)
     BODY_BOX_GROWTH = 0.25  # ... grown by this share each way, for the motion since
@@ -462,6 +463,7 @@ class MapObstacles(MissionBehaviour):
         bodies = self.body_boxes(frame.t, box)  # every tick, so the boxes stay fresh between maps
         if frame.depth is None:
             self.set(FREE_SPACE, None)
+            self.set(STATIC_SPACE, None)
             return Status.SUCCESS
         if frame.tick % self.ctx.config.avoid.map_every and self.get(FREE_SPACE) is not None:
             return Status.SUCCESS  # obstacles move little in one frame: keep the last map
@@ -476,13 +478,14 @@ class MapObstacles(MissionBehaviour):
                     region[region > sample.depth_m - 0.35] = np.nan
             cfg = self.ctx.obstacle_config
             free = free_space_from_depth(depth, self.ctx.camera, cfg)
+            static = free_space_from_depth(depth, self.ctx.camera, cfg, exclude=bodies) if bodies else free
             memory = self.get(OBSTACLE_MEMORY)
             if memory is not None:
                 pose = self.get(ROBOT_POSE)
-                static = free_space_from_depth(depth, self.ctx.camera, cfg, exclude=bodies) if bodies else free
                 memory.forget_seen_through(free, pose)
                 memory.add(frame.t, static.points_body, pose)
         self.set(FREE_SPACE, free)
+        self.set(STATIC_SPACE, static)
         near = float(np.min(free.ranges_m)) if len(free.ranges_m) else math.inf
         self.feedback_message = f"nearest obstacle {near:.2f} m"
         return Status.SUCCESS
@@ -493,7 +496,7 @@ class UpdateMap(MissionBehaviour):
     return where an obstacle is, free to the depth range where none is), and any laser scan; the target's
     last known position as an object in the map."""
 
-    READS = (FRAME, FREE_SPACE, ROBOT_POSE, TARGET_LAST_KNOWN)
+    READS = (FRAME, STATIC_SPACE, ROBOT_POSE, TARGET_LAST_KNOWN)
     WRITES = (MAP_GRID, MAP_OBJECTS)  # updates both
 
     def __init__(self, name: str, ctx) -> None:
@@ -505,7 +508,9 @@ class UpdateMap(MissionBehaviour):
         grid = self.get(MAP_GRID)
         if grid is None:
             return Status.SUCCESS
-        frame, pose, free = self.get(FRAME), self.get(ROBOT_POSE), self.get(FREE_SPACE)
+        # without the detected bodies: people and robots walk on, and a wall left where one stood would turn
+        # the way to the target's last known position into a dead end
+        frame, pose, free = self.get(FRAME), self.get(ROBOT_POSE), self.get(STATIC_SPACE)
         with Stopwatch(self.ctx, "map"):
             if free is not None and free is not self.last_free:  # MapObstacles rebuilds it every map_every frames
                 self.last_free = free

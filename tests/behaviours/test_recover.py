@@ -144,7 +144,7 @@ def test_go_to_last_known_without_a_last_known_position_is_done(make_ctx) -> Non
 
 
 def test_a_last_known_position_on_an_occupied_cell_moves_the_goal_to_free_floor(make_ctx) -> None:
-    ctx = make_ctx()
+    ctx = make_ctx({"recovery": {"plan": False}})  # straight at the goal (the path round the box: below)
     grid = occupy(free_grid(), 2.5, -1.5, 3.5, 1.5)  # a 1 m x 3 m box; the target was measured on its face
     last = np.array([3.0, 0.0])
     assert grid.is_occupied(last)
@@ -431,3 +431,36 @@ def test_the_target_back_while_holding_lost_and_lost_again_recovers_again(make_c
     assert collapsed(log) == ["going_to_last_known", "searching", "lost"]
     assert first(log, "lost") == 25.5 + 22.5
     assert ctx.counters.recovery_attempts == 2 and ctx.counters.lost_events == 2
+
+
+def test_go_to_last_known_drives_round_a_box_on_the_map_not_into_it(make_ctx) -> None:
+    """The last known position lies behind a 1 m x 3 m box: the robot drives round it, never nearer its face than
+    its radius, and arrives; without the plan it heads straight for the face."""
+    grid = occupy(free_grid(), 1.5, -1.5, 2.5, 1.5)
+    goal = (4.0, 0.0)
+
+    def run(plan: bool) -> tuple[float, str, list[str]]:
+        ctx = make_ctx({"recovery": {"plan": plan, "go_to_last_known_s": 40.0}})
+        node = GoToLastKnown("GoToLastKnown", ctx)
+        board = lost_board(ctx, last_known=goal)
+        board[MAP_GRID] = grid
+        nearest, t, said = math.inf, 0.0, []
+        while t < 40.0:
+            at(board, t)
+            if tick(node) != Status.RUNNING:
+                break
+            said.append(node.feedback_message)
+            drive(board, 0.1)
+            x, y = board[ROBOT_POSE][:2]
+            nearest = min(nearest, math.hypot(max(1.5 - x, 0.0, x - 2.5), max(-1.5 - y, 0.0, y - 1.5)))
+            t += 0.1
+            if nearest == 0.0:  # inside the box: stop there
+                break
+        return nearest, node.feedback_message, said
+
+    nearest, last, said = run(plan=True)
+    radius = make_ctx().obstacle_config.robot_radius_m
+    assert last == "arrived" and nearest > radius, (nearest, last)
+    assert any("round an obstacle" in m for m in said)
+    nearest, _, _ = run(plan=False)
+    assert nearest < radius  # straight at it: into the box (avoidance would have had to stop it)
