@@ -87,6 +87,8 @@ class SafetyLayer:
         self.clamped += clamped
         last = self._last.get(robot)
         prev, dt = (STOP, self.first_dt_s) if last is None or last.t is None else (last.command, max(t - last.t, 0.0))
+        if not math.isfinite(dt):  # a mission time that is no number (a NaN frame stamp) allows braking only
+            dt = 0.0
         out = (_toward(prev[0], vx, lim.max_accel_mps2 * dt), _toward(prev[1], vy, lim.max_accel_mps2 * dt),
                _toward(prev[2], wz, lim.max_angular_accel_rps2 * dt))
         if out != (vx, vy, wz):

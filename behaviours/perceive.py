@@ -49,17 +49,40 @@ from behaviours.context import (
     Stopwatch,
 )
 from perception.cameras import body_to_world
+from perception.detectors.background import DetectionTimedOut
 from perception.mapping.grid import beam_ends
 from perception.obstacles import free_space_from_depth
 from perception.projection import box_depth, project_box
 from perception.target_state import REACQUIRING, TRACKING, UNSEEN_STATES, estimate_is_fresh, unseen_state
+from perception.trackers.base import checked_answer
 from perception.verification import iou
 
 Status = py_trees.common.Status
 
 
+def _one_line(exc: BaseException) -> str:
+    """An exception as one short line for a feedback message."""
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0][:160]}" if text else type(exc).__name__
+
+
+def _finite_time(t: object) -> bool:
+    try:
+        return math.isfinite(t)  # type: ignore[arg-type]
+    except TypeError:
+        return False
+
+
+def _image_ok(img: object, info) -> bool:
+    """A uint8 grey (HxW, HxWx1) or BGR (HxWx3) image of the camera's size: what every consumer downstream takes."""
+    return (isinstance(img, np.ndarray) and img.dtype == np.uint8 and img.shape[:2] == (info.height, info.width)
+            and (img.ndim == 2 or (img.ndim == 3 and img.shape[2] in (1, 3))))
+
+
 class CheckFrame(MissionBehaviour):
-    """A frame without the camera image, of the wrong type, or out of order is skipped and counted."""
+    """A frame without the camera image, of the wrong type, out of order or without a finite time, or whose depth
+    image is not the camera's (HxW float metres), is skipped and counted: nothing downstream sees it, so no bad
+    input can crash the tick or poison a filter (a NaN time would reach every one)."""
 
     READS = (FRAME, CLOCK)
     WRITES = (FRAME_LAST_GOOD_T, FRAME_SKIPPED)
@@ -74,10 +97,15 @@ class CheckFrame(MissionBehaviour):
             problem = "no frame"
         elif img is None:
             problem = f"frame has no '{cam}' image"
-        elif not isinstance(img, np.ndarray) or img.dtype != np.uint8 or img.shape[:2] != (info.height, info.width):
-            problem = f"'{cam}' image is not {info.width}x{info.height} uint8"
+        elif not _image_ok(img, info):
+            problem = f"'{cam}' image is not {info.width}x{info.height} uint8 grey or BGR"
+        elif not _finite_time(frame.t):
+            problem = f"frame time {frame.t!r} is not a finite number"
         elif frame.t < self.get(FRAME_LAST_GOOD_T, -math.inf):
             problem = f"frame time {frame.t} goes backwards"
+        elif frame.depth is not None and not (isinstance(frame.depth, np.ndarray) and frame.depth.dtype.kind == "f"
+                                              and frame.depth.shape == (info.height, info.width)):
+            problem = f"depth is not a {info.width}x{info.height} float image (metres)"
         if problem:
             self.ctx.counters.skipped_frames += 1
             self.set(FRAME_SKIPPED, self.ctx.counters.skipped_frames)
@@ -90,15 +118,26 @@ class CheckFrame(MissionBehaviour):
 
 class SkipFrame(MissionBehaviour):
     """After a skipped frame: clear what a frame says (``PER_FRAME``), so nothing acts on the last frame's box;
-    the target coasts on the filter's prediction at this tick's time."""
+    the target coasts on the filter's prediction at this tick's time.
 
-    READS = (CLOCK,)
-    WRITES = PER_FRAME
+    A clock that jumped back past the watchdog's time-out (a camera or a bag restarting its stamps) leaves every
+    frame skipped until it catches up, and the watchdog, which measures the age of the last good frame on that
+    clock, would see a negative age and never fire: the pose is for a time this clock has not reached, so
+    localisation is not OK (the watchdog stops the robot) until a good frame comes. So for a clock that is no
+    number (NaN): every timeout on it would never expire."""
+
+    READS = (CLOCK, FRAME_LAST_GOOD_T)
+    WRITES = (*PER_FRAME, LOCALISATION_OK)
 
     def update(self) -> Status:
         for key in PER_FRAME:
             self.set(key, None)
         tf, now = self.ctx.target_filter, self.get(CLOCK)
+        if now is not None and (not _finite_time(now) or self.get(FRAME_LAST_GOOD_T, -math.inf) - now
+                                > self.ctx.config.watchdog.frame_timeout_s):
+            self.set(LOCALISATION_OK, False)
+            self.feedback_message = f"frame skipped: clock {now!r} is behind the pose's time or no number"
+            return Status.SUCCESS
         if now is not None and tf.estimate() is not None and estimate_is_fresh(tf.time_since_update(now),
                                                                                 self.ctx.config.target):
             self.set(TARGET_ESTIMATE, tf.predict(now))
@@ -138,19 +177,26 @@ class IsLocked(MissionBehaviour):
 
 
 class TrackStep(MissionBehaviour):
-    """One KCF update; a tracker failure drops the lock."""
+    """One KCF update; a tracker failure drops the lock. So does an answer that is no box inside the image (NaN,
+    an empty or negative size, off the image, not a box at all) or an update that raises: it is counted
+    (``tracker_rejects``), and the detector re-acquires in the same tick rather than the robot steering on it."""
 
     READS = (FRAME, TRACKER)
     WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_LOCKED)
 
     def update(self) -> Status:
         frame = self.get(FRAME)
+        img = frame.images[self.ctx.config.camera]
         with Stopwatch(self.ctx, "track"):
-            ok, box = self.get(TRACKER).update(frame.images[self.ctx.config.camera])
-        if not ok or box is None:
+            try:
+                box, why = checked_answer(self.get(TRACKER).update(img), img.shape)
+            except Exception as exc:  # a plugin's failure is one lost frame of tracking, not the end of the mission
+                box, why = None, f"update raised {_one_line(exc)}"
+        if box is None:
+            self.ctx.counters.tracker_rejects += bool(why)
             self.set(TARGET_LOCKED, False)
             self.set(TARGET_BOX, None)
-            self.feedback_message = "tracker lost the target"
+            self.feedback_message = f"tracker answer rejected: {why}" if why else "tracker lost the target"
             return Status.FAILURE
         self.set(TARGET_BOX, tuple(float(v) for v in box))
         self.set(TARGET_SOURCE, "tracker")
@@ -202,6 +248,26 @@ def _class_detections(ctx, detections) -> list:
     return [d for d in detections if d.label == ctx.target_class]
 
 
+def _box_ok(box) -> bool:
+    try:
+        x, y, w, h = (float(v) for v in box)
+    except (TypeError, ValueError):
+        return False
+    return all(math.isfinite(v) for v in (x, y, w, h)) and w > 0 and h > 0
+
+
+def _usable(ctx, found) -> list:
+    """The detector's answer without what is not a detection with a box (not a list, a NaN or empty box): a
+    garbage box must not reach the tracker, whose init refuses it. A garbage answer counts as a detector error."""
+    try:
+        out = [d for d in found if _box_ok(d.box)]
+        bad = len(out) != len(found)
+    except (TypeError, AttributeError):
+        out, bad = [], True
+    ctx.counters.detector_errors += bad
+    return out
+
+
 def _predicted_pixel_ok(ctx, bb_get, box) -> bool:
     """Does a box lie where the target can be (in the world, through depth)? While the target filter's prediction
     is fresh (``target.coast_s``), near that prediction; after, within a walk of ``tracking.reach_speed_mps`` from
@@ -237,6 +303,10 @@ class ConfirmLock(MissionBehaviour):
     box and that frame when they come back (``detector.latency_ticks`` later), so that no tick waits for the
     network. A size correction then keeps the tracker's motion since; a re-initialisation takes the detection's
     box as it is (the track it replaces was wrong, its motion with it), a few pixels behind at walking pace.
+
+    A detection that fails (raises) or, on the worker, runs past its time-out is counted (``detector_errors``,
+    ``detector_timeouts``) and the track is kept: the tracker and its verification go on without the confirmation,
+    and a stuck worker is handed nothing more until its call returns.
     """
 
     READS = (FRAME, TARGET_BOX, ROBOT_POSE, TRACKER, TARGET_LAST_KNOWN)
@@ -254,25 +324,44 @@ class ConfirmLock(MissionBehaviour):
             if not due:
                 return Status.SUCCESS
             with Stopwatch(self.ctx, "detect"):
-                found = self.ctx.detector.detect(img)
-            self.ctx.counters.detector_runs += 1
+                try:
+                    found = self.ctx.detector.detect(img)
+                except Exception as exc:
+                    return self._failed(exc)
+                finally:
+                    self.ctx.counters.detector_runs += 1
             return self._confirm(found, img, box, img, box)
+        failed = None
         with Stopwatch(self.ctx, "detect_wait"):
-            done = background.collect(frame.tick)
+            try:
+                done = background.collect(frame.tick)
+            except Exception as exc:
+                done, failed = None, exc
         self.feedback_message = "confirming in the background" if background.busy else ""
+        if failed is not None:
+            self._failed(failed)
         stale = done is not None and frame.tick - done.tick > max(cfg.confirm_every, 2 * (background.latency_ticks
                                                                                           or 1))
         if done is not None and not stale:
             self._confirm(done.detections, img, box, *done.context)
-        if due and not background.busy:
-            background.submit(img, frame.tick, (img, box))
+        if due and not background.busy and background.submit(img, frame.tick, (img, box)):  # refused while stuck
             self.ctx.counters.detector_runs += 1
+        return Status.SUCCESS
+
+    def _failed(self, exc: Exception) -> Status:
+        """A detection that raised or timed out: counted, and the track kept."""
+        if isinstance(exc, DetectionTimedOut):
+            self.ctx.counters.detector_timeouts += 1
+        else:
+            self.ctx.counters.detector_errors += 1
+        self.feedback_message = f"confirm failed ({_one_line(exc)}): keeping the track"
         return Status.SUCCESS
 
     def _confirm(self, found, img, box, img_then, box_then) -> Status:
         """Judge the detections of the frame ``img_then`` (the tracker's box on it: ``box_then``) and act on the
         current frame ``img`` (box ``box``)."""
         cfg = self.ctx.config.tracking
+        found = _usable(self.ctx, found)
         dets = _class_detections(self.ctx, found)
         self.set(DETECTIONS, dets)
         self.set(BODIES, found)
@@ -309,21 +398,49 @@ class ConfirmLock(MissionBehaviour):
 
 
 class Acquire(MissionBehaviour):
-    """Detect, choose the target among the detections, and (re-)initialise the tracker on it."""
+    """Detect, choose the target among the detections, and (re-)initialise the tracker on it.
+
+    A detection that raises, or times out, is counted and this tick has no detection (no target: it coasts, or
+    waits). A live run (``latency_ticks`` None) detects on the background worker and waits at most its time-out, so
+    a hung detector cannot hang the tick; once it is stuck nothing more is asked of it until its call returns.
+    """
 
     READS = (FRAME, CLOCK, ROBOT_POSE, TARGET_EVER_SEEN, TARGET_STATUS, TARGET_LAST_KNOWN)
     WRITES = (TARGET_BOX, TARGET_SOURCE, TARGET_LOCKED, DETECTIONS, BODIES, TARGET_EVER_SEEN, TARGET_STATUS,
               TARGET_LAST_SEEN_T, TRACKER)
 
+    def _detect(self, img) -> list:
+        background = self.ctx.background_detector
+        if background is None:
+            return self.ctx.detector.detect(img)
+        if background.latency_ticks is None:
+            return background.detect_now(img)
+        background.drain()  # the lock it was confirming is gone; one call at a time
+        return self.ctx.detector.detect(img)
+
     def update(self) -> Status:
         frame = self.get(FRAME)
         img = frame.images[self.ctx.config.camera]
-        if self.ctx.background_detector is not None:  # the lock it was confirming is gone; one call at a time
-            self.ctx.background_detector.drain()
+        background = self.ctx.background_detector
+        self.set(DETECTIONS, None)  # until it has run: not the last tick's
+        self.set(BODIES, None)
+        if background is not None and background.stuck:
+            self.feedback_message = "detector stuck (past its time-out): no detection"
+            return Status.FAILURE
         with Stopwatch(self.ctx, "detect"):
-            found = self.ctx.detector.detect(img)
+            try:
+                found = _usable(self.ctx, self._detect(img))
+            except DetectionTimedOut as exc:
+                self.ctx.counters.detector_timeouts += 1
+                self.feedback_message = f"detection timed out: {exc}"
+                return Status.FAILURE
+            except Exception as exc:  # a plugin's failure is one frame without a detection, not the end
+                self.ctx.counters.detector_errors += 1
+                self.feedback_message = f"detector failed: {_one_line(exc)}"
+                return Status.FAILURE
+            finally:
+                self.ctx.counters.detector_runs += 1
         dets = _class_detections(self.ctx, found)
-        self.ctx.counters.detector_runs += 1
         self.set(DETECTIONS, dets)
         self.set(BODIES, found)
         ever = self.get(TARGET_EVER_SEEN, False)

@@ -67,6 +67,8 @@ class LocaliserStats:
     reinitialised: int = 0
     odometry_timeouts: int = 0  # predict steps taken without odometry beyond the timeout
     imu_fallbacks: int = 0  # predict steps that used the wheel yaw rate
+    bad_inputs: int = 0  # readings (or times) with a NaN or an infinity, dropped: one would poison the state for good
+    frozen_odometry: int = 0  # readings repeated unchanged although they say the robot moves (a frozen driver)
 
 
 class Localiser:
@@ -81,6 +83,7 @@ class Localiser:
         self.t = float(t0)
         self.last_odometry: Odometry | None = None
         self.last_odometry_t = float(t0)
+        self.odometry_pose_moves = False  # the source reports a dead-reckoned pose (some reading's pose changed)
         self.last_imu: ImuSample | None = None
         self.last_marker_t: float | None = None
         self.stats = LocaliserStats()
@@ -124,8 +127,33 @@ class Localiser:
         Odometry missing: its last velocity is held up to ``odometry_timeout_s``, then the robot is
         assumed to stand still with ``lost_velocity_std_mps`` of unknown motion. IMU missing: the
         wheels' yaw rate is used (it carries no gyro bias).
+
+        A reading with a NaN or an infinity counts as missing (so does a non-finite ``t``: no step), and so does
+        odometry repeated unchanged while its own velocity says the robot moves, from a source whose pose has been
+        seen to change (one that reports velocity only, its pose left at zero, cannot freeze visibly): a moving
+        robot's dead-reckoned pose changes from one reading to the next, so that is a driver that froze, and past
+        ``odometry_timeout_s`` of it the pose is stale (the watchdog stops the robot). A frozen reading at
+        standstill looks like standing still.
         """
         cfg = self.config
+        if not _finite(t):
+            self.stats.bad_inputs += 1
+            return
+        if odometry is not None and not _finite(odometry.x, odometry.y, odometry.theta, odometry.vx, odometry.vy,
+                                                odometry.wz):
+            self.stats.bad_inputs += 1
+            odometry = None
+        elif odometry is not None and odometry == self.last_odometry and self.odometry_pose_moves and \
+                (math.hypot(odometry.vx, odometry.vy) > 1e-3 or abs(odometry.wz) > 1e-3):
+            self.stats.frozen_odometry += 1
+            odometry = None
+        elif odometry is not None and self.last_odometry is not None and \
+                (odometry.x, odometry.y, odometry.theta) != (self.last_odometry.x, self.last_odometry.y,
+                                                             self.last_odometry.theta):
+            self.odometry_pose_moves = True
+        if imu is not None and not _finite(imu.gyro_z, imu.accel_x, imu.accel_y):
+            self.stats.bad_inputs += 1
+            imu = None
         if odometry is not None:
             self.last_odometry, self.last_odometry_t = odometry, float(t)
         if imu is not None:
@@ -177,6 +205,9 @@ class Localiser:
     def update_marker(self, t: float, marker: MarkerPose | None) -> bool:
         """Fuse one marker fix taken at ``t``; returns whether it was accepted (False for None)."""
         if marker is None:
+            return False
+        if not _finite(t):
+            self.stats.rejected += 1
             return False
         if t > self.t:
             self.predict(t, None, self.last_imu)  # held inputs
@@ -243,6 +274,14 @@ def motion_model(state: np.ndarray, vx: float, vy: float, measured_rate: float, 
     g[0, 2], g[1, 2] = -dy * 0.5 * dt, dx * 0.5 * dt
     g[2, 2] = dt
     return np.array([x + dx, y + dy, wrap_angle(th + rate * dt), b]), f, g
+
+
+def _finite(*values: object) -> bool:
+    """Every value a finite number (False for a non-number too)."""
+    try:
+        return all(math.isfinite(v) for v in values)  # type: ignore[arg-type]
+    except TypeError:
+        return False
 
 
 def _residual(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -118,9 +118,13 @@ class FreeSpace:
         (from the robot centre). An unknown sector blocks where the view begins (``blind_m``, or the robot's
         radius) when the straight corridor of that length reaches into it beyond there: nearer, no sector sees
         anything (the obstacle memory covers it), so an edge sector that a near wall leaves short of samples
-        does not close the path.
+        does not close the path. A view that is all unknown (no valid depth anywhere: a covered lens, a depth image
+        all NaN, zero or infinite) blocks at the robot itself: blocked only where the view begins, that wall would
+        move on with the robot, which would creep blind into whatever it cannot see.
         """
         if self.unknown is not None and self.unknown.any():
+            if self.unknown.all():
+                return self.robot_radius_m
             rel = self.bearings_rad
             seen_from = max(self.robot_radius_m, self.blind_m)
             # checked to just past where the view begins, so that a view that is all unknown blocks any path

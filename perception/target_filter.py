@@ -87,11 +87,12 @@ class TargetFilter:
         """Fuse a world position measured at ``t``; returns whether it was accepted into the track.
 
         Initialises on the first measurement, after :meth:`reset` and after coasting beyond
-        ``max_coast_s``. A measurement older than the state is applied at the state's time.
+        ``max_coast_s``. A measurement older than the state is applied at the state's time (no negative step).
+        A NaN or infinite position, covariance or time is rejected: it would poison the track for good.
         """
         z = np.asarray(xy, dtype=np.float64).reshape(2)
         r = np.asarray(cov, dtype=np.float64).reshape(2, 2)
-        if not (np.all(np.isfinite(z)) and np.all(np.isfinite(r))):
+        if not (np.all(np.isfinite(z)) and np.all(np.isfinite(r)) and math.isfinite(t)):
             self.stats.rejected += 1
             return False
         self.stats.updates += 1

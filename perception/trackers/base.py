@@ -79,3 +79,28 @@ def clip_to_frame(box: Box, shape: tuple[int, ...]) -> Box | None:
     x0, y0 = max(0.0, x), max(0.0, y)
     x1, y1 = min(float(width), x + w), min(float(height), y + h)
     return (x0, y0, x1 - x0, y1 - y0)
+
+
+def checked_answer(answer: object, shape: tuple[int, ...]) -> tuple[Box | None, str]:
+    """A tracker's ``update`` answer checked against a frame of ``shape``: ``(box, "")`` for a box the loop can use,
+    ``(None, "")`` for a reported loss, ``(None, why)`` for an answer that is no box (not ``(ok, box)``, not four
+    numbers, NaN or infinite, an empty or negative size, its centre off the image). The last is a broken plugin,
+    which the caller counts and takes as a loss: a box like that would steer the robot, or crash the verification.
+    """
+    try:
+        ok, box = answer  # type: ignore[misc]
+        if not bool(ok) or box is None:
+            return None, ""
+    except (TypeError, ValueError):
+        return None, f"answer {answer!r:.80} is not (ok, box)"
+    try:
+        x, y, w, h = (float(v) for v in box)
+    except (TypeError, ValueError):
+        return None, f"box {box!r:.80} is not (x, y, w, h) numbers"
+    if not all(math.isfinite(v) for v in (x, y, w, h)):
+        return None, f"box {box!r:.80} has a non-finite value"
+    if w <= 0 or h <= 0:
+        return None, f"box {box!r:.80} has an empty or negative size"
+    if clip_to_frame((x, y, w, h), shape) is None:
+        return None, f"box {box!r:.80} lies off the {shape[1]}x{shape[0]} image"
+    return (x, y, w, h), ""
