@@ -47,6 +47,11 @@ class ShareObservation(MissionBehaviour):
                           None if world is None else np.asarray(world.xy, float),
                           None if world is None else np.asarray(world.cov, float), ray,
                           None if pose is None else np.asarray(pose, float), held[0] if held else None)
+        # what the peers will accept (an over-tight covariance widened, an absurd part left out), and the same
+        # in our own table, so that every robot still fuses the same observations (nothing left: sent as it is,
+        # for the transport or the peers to refuse and count)
+        shared = ctx.transport.sendable(obs) if hasattr(ctx.transport, "sendable") else obs
+        obs = obs if shared is None else shared
         self.set(FLEET_TABLE, {**(self.get(FLEET_TABLE) or {}), ctx.robot: obs})
         try:
             ctx.transport.publish(obs)

@@ -27,8 +27,12 @@ from pathlib import Path
 import numpy as np
 
 from app.transport.inprocess import InProcessBus, InProcessTransport
-from app.transport.messages import EstimateMessage
+from app.transport.messages import EstimateMessage, Limits
 from bench.results import write_json
+
+# the benchmark's messages number their x (pings count up, bursts count down past -20000) and one sender sends
+# them all: wider than a fleet's plausibility bound and per-sender queue, which the benchmark is not measuring
+BULK = {"queue_len": 200_000, "peer_queue_len": 200_000, "limits": Limits(max_position_m=1e6)}
 
 
 def _msg(robot: str, i: int) -> EstimateMessage:
@@ -47,7 +51,7 @@ def _echo(port: int) -> int:
     """The second process: answer every message until told to stop (mean x = -1), then report the count."""
     from app.transport.zenoh_transport import ZenohTransport
 
-    with ZenohTransport("echo", listen=[f"tcp/127.0.0.1:{port}"], queue_len=200_000) as t:
+    with ZenohTransport("echo", listen=[f"tcp/127.0.0.1:{port}"], **BULK) as t:
         print("ready", flush=True)
         n = 0
         while True:
@@ -80,7 +84,7 @@ def _round_trips(a, b_reply, pings: int) -> list[float]:
 
 def _inprocess(pings: int) -> list[float]:
     bus = InProcessBus()
-    a, b = InProcessTransport("a", bus), InProcessTransport("b", bus)
+    a, b = InProcessTransport("a", bus, **BULK), InProcessTransport("b", bus, **BULK)
 
     def reply() -> None:
         for m in b.poll():
@@ -97,7 +101,7 @@ def _zenoh(pings: int, burst: int) -> dict:
                             stdout=subprocess.PIPE, text=True)
     try:
         assert echo.stdout.readline().strip() == "ready"
-        with ZenohTransport("bench", connect=[f"tcp/127.0.0.1:{port}"], queue_len=200_000) as a:
+        with ZenohTransport("bench", connect=[f"tcp/127.0.0.1:{port}"], **BULK) as a:
             deadline = time.time() + 10
             while a.peers_alive() != {"echo"} and time.time() < deadline:
                 time.sleep(0.05)

@@ -34,7 +34,12 @@ def distance_matrix(robot_xy: Mapping[str, object], target_xy: Mapping[str, obje
     """
     robots, r = _finite_items(robot_xy)
     targets, t = _finite_items(target_xy)
-    d = np.sqrt(((r[:, None, :] - t[None, :, :]) ** 2).sum(axis=-1)) if robots and targets else np.zeros((0, 0))
+    if robots and targets:
+        diff = r[:, None, :] - t[None, :, :]
+        with np.errstate(over="ignore"):  # a distance too large for a float is inf: out of any gate
+            d = np.hypot(diff[..., 0], diff[..., 1])  # no squares: far but finite points stay finite
+    else:
+        d = np.zeros((0, 0))
     return robots, targets, d.reshape(len(robots), len(targets))
 
 

@@ -12,6 +12,9 @@ agree on the estimate and on the assignment without a leader:
   covariance (``fleet.blend``, 0.5: the target filter's own covariances alone are overconfident);
 * assignment: :class:`perception.assignment.Assigner` (Hungarian, gating, switching penalty; eq. 13 when there
   is one target).
+
+Every input is screened again here (finite, within ``max_position_m``), own observation and ray intersections
+included, and a non-finite result is no result: one absurd value must never reach the trace or the report.
 """
 
 from __future__ import annotations
@@ -95,18 +98,28 @@ class FleetFusion:
 
     def __init__(self, mode: str = "map", max_age_s: float = 0.5, bearing_sigma_deg: float = 1.0,
                  max_gap_m: float = 0.3, gate_m: float = 12.0, switch_penalty_m: float = 0.5,
-                 blend: float = 0.5) -> None:
+                 blend: float = 0.5, max_position_m: float = 1000.0) -> None:
         # blend: MapFuser's share of the learnt accuracy in each source's variance (0: its own covariance only)
+        # max_position_m: estimates beyond it on either axis are left out (app.transport.messages.Limits)
         self.fuser = MapFuser(mode=mode, prior="average", blend=blend,
                               accuracy=SensorAccuracy(alpha=0.05, initial=0.01, floor=1e-6))
         self.assigner = Assigner(gate_m=gate_m, switch_penalty_m=switch_penalty_m)
         self.max_age_s = float(max_age_s)
         self.sigma_rad = math.radians(bearing_sigma_deg)
         self.max_gap_m = float(max_gap_m)
+        self.max_position_m = float(max_position_m)
+
+    def _plausible(self, xy: np.ndarray | None, cov: np.ndarray | None = None) -> bool:
+        if xy is None:
+            return False
+        xy = np.asarray(xy, float)
+        return bool(np.all(np.isfinite(xy)) and np.all(np.abs(xy) <= self.max_position_m)
+                    and (cov is None or np.all(np.isfinite(cov))))
 
     def fuse(self, observations: list[Observation], now: float) -> FleetEstimate | None:
         fresh = sorted((o for o in observations if now - o.t <= self.max_age_s), key=lambda o: o.robot)
-        estimates = [SensorEstimate(o.robot, o.sensor, o.xy, o.cov, o.t) for o in fresh if o.xy is not None]
+        estimates = [SensorEstimate(o.robot, o.sensor, o.xy, o.cov, o.t) for o in fresh
+                     if o.cov is not None and self._plausible(o.xy, o.cov)]
         rays = [(o.robot, o.ray, o.t) for o in fresh if o.ray is not None]
         triangulated: dict[str, np.ndarray] = {}
         used: list[tuple[str, Ray]] = []
@@ -114,7 +127,7 @@ class FleetFusion:
             for j in range(i + 1, len(rays)):
                 (ra, a, ta), (rb, b, tb) = rays[i], rays[j]
                 hit = intersect_bearings(a, b, self.sigma_rad, self.max_gap_m)
-                if hit is None:
+                if hit is None or not self._plausible(*hit):
                     continue
                 name = f"{ra}+{rb}"
                 triangulated[name] = hit[0]
@@ -123,7 +136,7 @@ class FleetFusion:
         if not estimates:
             return None
         fused: FusedEstimate | None = self.fuser.fuse(estimates)
-        if fused is None:
+        if fused is None or not (np.all(np.isfinite(fused.xy)) and np.all(np.isfinite(fused.cov))):
             return None
         return FleetEstimate(np.asarray(fused.xy, float), np.asarray(fused.cov, float), float(fused.t),
                              dict(fused.weights), used, triangulated)

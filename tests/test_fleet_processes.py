@@ -58,7 +58,11 @@ def test_two_processes_converge_on_the_same_fused_estimate_and_assignment(tmp_pa
     reports = {r: json.loads((tmp_path / f"{r}.json").read_text())["robots"][r] for r in ports}
     assert reports["stereo_ir"]["fleet"]["final_assignment"] == reports["omni_ir"]["fleet"]["final_assignment"]
     for r in reports.values():
-        assert r["counters"]["transport"]["received"] > 20 and not r["counters"]["transport"]["rejected"]
+        # only a message that waited past fleet.max_age_s for a tick the machine slowed down may be refused (stale:
+        # it would not have been fused either); anything else refused between two honest robots is a bug
+        rejected = r["counters"]["transport"]["rejected"]
+        assert r["counters"]["transport"]["received"] > 20 and set(rejected) <= {"stale"}, rejected
+        assert rejected.get("stale", 0) <= 3, rejected
     # the O-D robot has no range of its own: everything it knows of the person's position is the fleet's
     assert reports["omni_ir"]["estimate_coverage"] == 0.0 and reports["omni_ir"]["fleet"]["coverage"] > 0.5
 

@@ -90,6 +90,12 @@ def test_to_estimate_gives_sensor_estimate():
     (raw(cov=[[1.0, 2.0], [2.0, 1.0]]), "covariance"),
     (raw(cov=[[-1.0, 0.0], [0.0, -1.0]]), "covariance"),
     (raw(cov=[[0.0, 0.0], [0.0, 0.0]]), "covariance"),
+    (raw(mean=[1e300, -1e300]), "out_of_bounds"),
+    (raw(pose=[5000.0, 0.0, 0.0]), "out_of_bounds"),
+    (raw(ray={"origin": [0, -2e3, 0], "direction": [1, 0, 0]}), "out_of_bounds"),
+    (raw(ray={"origin": [0, 0, 0], "direction": [1e300, 0, 0]}), "out_of_bounds"),
+    (raw(cov=[[1e-8, 0.0], [0.0, 1e-8]]), "cov_bounds"),
+    (raw(cov=[[1e6, 0.0], [0.0, 1.0]]), "cov_bounds"),
     (raw(t=NOW + 5.0), "future"),
     (raw(t=NOW - 60.0), "stale"),
 ])
@@ -174,7 +180,7 @@ def test_injected_bad_bytes_are_counted_not_delivered():
     b.publish(msg("b"))
     assert a.poll() == [msg("b")]
     assert dict(a.stats.rejected) == {"stale": 1, "future": 1, "oversized": 1, "encoding": 1, "json": 1,
-                                      "robot_mismatch": 2}
+                                      "forged_own": 1, "robot_mismatch": 1}
     assert a.stats.received == 1
 
 

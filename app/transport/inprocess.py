@@ -11,12 +11,21 @@ import threading
 import time
 from collections.abc import Callable
 
-from app.transport import DEFAULT_QUEUE_LEN, Inbox, InboxTransport, TransportError, TransportStats
+from app.transport import (
+    DEFAULT_PEER_QUEUE_LEN,
+    DEFAULT_QUEUE_LEN,
+    Inbox,
+    InboxTransport,
+    TransportError,
+    TransportStats,
+)
 from app.transport.messages import (
+    DEFAULT_LIMITS,
     DEFAULT_MAX_AGE_S,
     DEFAULT_MAX_BYTES,
     DEFAULT_MAX_FUTURE_S,
     EstimateMessage,
+    Limits,
 )
 
 DEFAULT_LEASE_S = 1.0
@@ -68,12 +77,14 @@ class InProcessBus:
 
 class InProcessTransport(InboxTransport):
     """One robot's end of an :class:`InProcessBus`. ``clock`` gives the time used for liveness and for
-    stale/future checks (default ``time.time``; pass the simulator's clock in simulation)."""
+    stale/future checks (default ``time.time``; pass the simulator's clock in simulation); the receive limits
+    as in :class:`app.transport.Inbox`."""
 
     def __init__(self, robot: str, bus: InProcessBus | None = None, clock: Callable[[], float] = time.time,
                  lease_s: float = DEFAULT_LEASE_S, max_age_s: float = DEFAULT_MAX_AGE_S,
                  max_future_s: float = DEFAULT_MAX_FUTURE_S, max_bytes: int = DEFAULT_MAX_BYTES,
-                 queue_len: int = DEFAULT_QUEUE_LEN) -> None:
+                 queue_len: int = DEFAULT_QUEUE_LEN, peer_queue_len: int = DEFAULT_PEER_QUEUE_LEN,
+                 limits: Limits = DEFAULT_LIMITS) -> None:
         if not isinstance(robot, str) or not robot:
             raise TransportError("robot id must be a non-empty string")
         if lease_s <= 0:
@@ -83,7 +94,8 @@ class InProcessTransport(InboxTransport):
         self.clock = clock
         self.lease_s = float(lease_s)
         self.stats = TransportStats()
-        self._inbox = Inbox(robot, self.stats, clock, max_age_s, max_future_s, max_bytes, queue_len)
+        self._inbox = Inbox(robot, self.stats, clock, max_age_s, max_future_s, max_bytes, queue_len, peer_queue_len,
+                            limits)
         self._closed = False
         self.bus.attach(robot, self._inbox)
 

@@ -11,7 +11,9 @@ so that every robot applies the assignment's switching penalty to the same previ
 ``mean``/``cov`` optional (together): a message carries at least one of an estimate, a ray and a pose.
 Version 1 messages are still accepted.
 :func:`decode` never trusts the bytes: every failure is a :class:`MessageError` whose ``reason`` is one of
-:data:`REASONS`, so transports can count rejections by reason and never crash their receive loop.
+:data:`REASONS`, so transports can count rejections by reason and never crash their receive loop. Finite is not
+enough: positions and covariances must also be plausible (:class:`Limits`), since one absurd but finite
+estimate would otherwise take over every robot's fusion.
 """
 
 from __future__ import annotations
@@ -27,8 +29,15 @@ DEFAULT_MAX_AGE_S = 2.0
 DEFAULT_MAX_FUTURE_S = 0.5
 DEFAULT_MAX_BYTES = 4096
 MAX_ID_CHARS = 64
+# Plausibility: a finite number can still be absurd (a mean of 1e300 m passed every other check and poisoned the
+# fusion), so positions and uncertainties are bounded too; see :class:`Limits`.
+DEFAULT_MAX_POSITION_M = 1000.0
+DEFAULT_MIN_STD_M = 1e-3
+DEFAULT_MAX_STD_M = 100.0
+MAX_RAY_DIRECTION = 1e6  # a direction's norm; beyond it its products overflow in the triangulation
 
-REASONS = ("oversized", "encoding", "json", "schema", "version", "non_finite", "covariance", "future", "stale")
+REASONS = ("oversized", "encoding", "json", "schema", "version", "non_finite", "covariance", "out_of_bounds",
+           "cov_bounds", "future", "stale")
 
 _REQUIRED = ("version", "robot", "t", "sensor", "target")
 _FIELDS = (*_REQUIRED, "mean", "cov", "ray", "pose", "claim")
@@ -68,6 +77,28 @@ def _ident(value: Any, name: str) -> str:
     return value
 
 
+@dataclass(frozen=True)
+class Limits:
+    """What a plausible message holds: every position (``mean``, ``pose`` x/y, ``ray`` origin) within
+    ``max_position_m`` of the origin on each axis, and a covariance whose standard deviations (square roots of
+    its eigenvalues) lie in [``min_std_m``, ``max_std_m``]. Why: finite but absurd values (1e300 m, a 1e-12 m
+    claim of certainty) would otherwise dominate or overflow the fusion."""
+
+    max_position_m: float = DEFAULT_MAX_POSITION_M
+    min_std_m: float = DEFAULT_MIN_STD_M
+    max_std_m: float = DEFAULT_MAX_STD_M
+
+    def __post_init__(self) -> None:
+        values = (self.max_position_m, self.min_std_m, self.max_std_m)
+        if not all(isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in values):
+            raise ValueError(f"plausibility limits must be finite and > 0, got {values}")
+        if self.min_std_m >= self.max_std_m:
+            raise ValueError(f"min_std_m {self.min_std_m} must be below max_std_m {self.max_std_m}")
+
+
+DEFAULT_LIMITS = Limits()
+
+
 def _check_cov(cov: tuple[tuple[float, float], tuple[float, float]]) -> None:
     (a, b), (c, d) = cov
     scale = max(abs(a), abs(b), abs(c), abs(d), 1e-300)
@@ -76,6 +107,35 @@ def _check_cov(cov: tuple[tuple[float, float], tuple[float, float]]) -> None:
     # 2x2 symmetric positive definite: a > 0 and det > 0 (Sylvester's criterion).
     if not (a > 0.0 and a * d - b * c > 0.0):
         raise MessageError("covariance", "covariance is not positive definite")
+
+
+def _position(values: tuple[float, ...], name: str, limits: Limits) -> None:
+    bound = limits.max_position_m
+    if any(abs(v) > bound for v in values):
+        raise MessageError("out_of_bounds", f"{name} {list(values)} beyond +-{bound:g} m")
+
+
+def check_plausible(msg: EstimateMessage, limits: Limits = DEFAULT_LIMITS) -> None:
+    """:class:`MessageError` (``out_of_bounds`` or ``cov_bounds``) for a well-formed message whose numbers are
+    implausible under ``limits``; also run by :func:`decode`. Expects a covariance already checked symmetric."""
+    if msg.mean is not None:
+        _position(msg.mean, "mean", limits)
+        (a, b), (_, d) = msg.cov
+        # eigenvalues of a symmetric 2x2, written so that nothing overflows (hypot, no squares)
+        half = 0.5 * (a + d)
+        r = math.hypot(0.5 * (a - d), b)
+        lo, hi = half - r, half + r
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo < limits.min_std_m * limits.min_std_m \
+                or hi > limits.max_std_m * limits.max_std_m:
+            raise MessageError("cov_bounds", f"standard deviations {math.sqrt(max(lo, 0.0)):.3g}-"
+                                             f"{math.sqrt(max(hi, 0.0)):.3g} m outside [{limits.min_std_m:g}, "
+                                             f"{limits.max_std_m:g}] m")
+    if msg.pose is not None:
+        _position(msg.pose[:2], "pose", limits)
+    if msg.ray is not None:
+        _position(msg.ray[0], "ray.origin", limits)
+        if math.hypot(*msg.ray[1]) > MAX_RAY_DIRECTION:
+            raise MessageError("out_of_bounds", f"ray.direction longer than {MAX_RAY_DIRECTION:g}")
 
 
 @dataclass(frozen=True)
@@ -164,11 +224,12 @@ def _reject_constant(name: str) -> float:
 
 
 def decode(data: bytes, now: float, max_age_s: float = DEFAULT_MAX_AGE_S,
-           max_future_s: float = DEFAULT_MAX_FUTURE_S, max_bytes: int = DEFAULT_MAX_BYTES) -> EstimateMessage:
+           max_future_s: float = DEFAULT_MAX_FUTURE_S, max_bytes: int = DEFAULT_MAX_BYTES,
+           limits: Limits = DEFAULT_LIMITS) -> EstimateMessage:
     """Parse and validate one message received at ``now``; :class:`MessageError` with a reason otherwise.
 
     Checks run cheapest first: size, UTF-8, JSON, fields and types, version, finiteness, covariance SPD,
-    then time (future-dated beyond ``max_future_s``, older than ``max_age_s``).
+    then time (future-dated beyond ``max_future_s``, older than ``max_age_s``), then plausibility (``limits``).
     """
     if not isinstance(data, bytes | bytearray | memoryview):
         raise MessageError("schema", f"payload must be bytes, got {type(data).__name__}")
@@ -234,8 +295,10 @@ def decode(data: bytes, now: float, max_age_s: float = DEFAULT_MAX_AGE_S,
     if t < now - max_age_s:
         raise MessageError("stale", f"t={t:.3f} is {now - t:.3f} s old (max {max_age_s} s)")
     claim = _ident(obj["claim"], "claim") if "claim" in obj else None
-    return EstimateMessage(robot=robot, t=t, sensor=sensor, mean=mean, cov=cov, target=target, version=version,
-                           ray=ray, pose=pose, claim=claim)
+    msg = EstimateMessage(robot=robot, t=t, sensor=sensor, mean=mean, cov=cov, target=target, version=version,
+                          ray=ray, pose=pose, claim=claim)
+    check_plausible(msg, limits)
+    return msg
 
 
 def _ray(raw: Any) -> tuple[tuple[float, ...], tuple[float, ...]]:

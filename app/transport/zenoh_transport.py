@@ -1,7 +1,8 @@
 """Peer-to-peer transport over eclipse-zenoh (>= 1.10), no router needed.
 
-* Data: each robot puts its encoded :class:`EstimateMessage` on ``fleet/<robot>/estimate`` and subscribes to
-  ``fleet/*/estimate``, ignoring its own key; the robot named by the key must match the one in the message.
+* Data: each robot puts its encoded :class:`EstimateMessage` on ``fleet/<robot>/estimate`` (to remote sessions
+  only) and subscribes to ``fleet/*/estimate`` (from remote sessions only); the robot named by the key must match
+  the one in the message, and anything arriving on its own key is a forgery, counted as ``forged_own``.
 * Liveness: a liveliness token ``fleet/<robot>/alive`` and a liveliness subscriber on ``fleet/*/alive`` (with
   history, so peers already up are seen). A closed or crashed peer's token goes away at once; a frozen one
   when the link lease (``lease_s``, zenoh ``transport.link.tx.lease``, default here 1 s) expires.
@@ -26,12 +27,21 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from app.transport import DEFAULT_QUEUE_LEN, Inbox, InboxTransport, TransportError, TransportStats
+from app.transport import (
+    DEFAULT_PEER_QUEUE_LEN,
+    DEFAULT_QUEUE_LEN,
+    Inbox,
+    InboxTransport,
+    TransportError,
+    TransportStats,
+)
 from app.transport.messages import (
+    DEFAULT_LIMITS,
     DEFAULT_MAX_AGE_S,
     DEFAULT_MAX_BYTES,
     DEFAULT_MAX_FUTURE_S,
     EstimateMessage,
+    Limits,
 )
 
 KEY_PREFIX = "fleet"
@@ -142,8 +152,9 @@ def _merge(into: dict[str, Any], extra: dict[str, Any]) -> None:
 
 class ZenohTransport(InboxTransport):
     """One robot's zenoh peer session. Options as in :func:`build_zenoh_config`, plus ``clock`` (for the
-    stale/future checks), the message limits, ``queue_len`` and ``zenoh_config`` (extra raw zenoh settings
-    merged over the generated ones)."""
+    stale/future checks), the message limits (``limits``: plausibility, :class:`app.transport.messages.Limits`),
+    ``queue_len`` (all senders) and ``peer_queue_len`` (one sender; see :class:`app.transport.Inbox`) and
+    ``zenoh_config`` (extra raw zenoh settings merged over the generated ones)."""
 
     def __init__(self, robot: str, listen: Sequence[str] = (), connect: Sequence[str] = (),
                  lease_s: float = DEFAULT_LEASE_S, tls_root_ca: str | None = None, tls_cert: str | None = None,
@@ -151,7 +162,8 @@ class ZenohTransport(InboxTransport):
                  clock: Callable[[], float] = time.time, max_age_s: float = DEFAULT_MAX_AGE_S,
                  max_future_s: float = DEFAULT_MAX_FUTURE_S, max_bytes: int = DEFAULT_MAX_BYTES,
                  queue_len: int = DEFAULT_QUEUE_LEN, zenoh_config: dict[str, Any] | None = None,
-                 peer_names: Sequence[str] = ()) -> None:
+                 peer_names: Sequence[str] = (), peer_queue_len: int = DEFAULT_PEER_QUEUE_LEN,
+                 limits: Limits = DEFAULT_LIMITS) -> None:
         try:
             import zenoh
         except ImportError as exc:  # pragma: no cover - depends on the environment
@@ -166,34 +178,37 @@ class ZenohTransport(InboxTransport):
         self.stats = TransportStats()
         self.config = build_zenoh_config(listen, connect, lease_s, tls_root_ca, tls_cert, tls_key, mtls,
                                          verify_name, gossip, zenoh_config, peer_names)
-        self._inbox = Inbox(robot, self.stats, clock, max_age_s, max_future_s, max_bytes, queue_len)
+        self._inbox = Inbox(robot, self.stats, clock, max_age_s, max_future_s, max_bytes, queue_len, peer_queue_len,
+                            limits)
         self._alive: set[str] = set()
         self._alive_lock = threading.Lock()
         self._own_key = estimate_key(robot)
         self._closed = False
+        self._token = self._alive_sub = self._subscriber = self._publisher = None
         try:
             self._session = zenoh.open(zenoh.Config.from_json5(json.dumps(self.config)))
-        except Exception as exc:
-            raise TransportError(f"zenoh session for {robot!r} failed to open: {exc}") from exc
+        except Exception as exc:  # one line: the CLI prints it as the whole error (zenoh's may span several)
+            raise TransportError(f"zenoh session for {robot!r} failed to open: {' '.join(str(exc).split())}") \
+                from exc
         try:
-            self._publisher = self._session.declare_publisher(self._own_key, express=True)
-            self._subscriber = self._session.declare_subscriber(f"{KEY_PREFIX}/*/estimate", self._on_sample)
+            # Remote only, both ways: our own puts never come back, so whatever arrives on our key is forged.
+            self._publisher = self._session.declare_publisher(self._own_key, express=True,
+                                                              allowed_destination=zenoh.Locality.REMOTE)
+            self._subscriber = self._session.declare_subscriber(f"{KEY_PREFIX}/*/estimate", self._on_sample,
+                                                                allowed_origin=zenoh.Locality.REMOTE)
             liveliness = self._session.liveliness()
             self._token = liveliness.declare_token(alive_key(robot))
             self._alive_sub = liveliness.declare_subscriber(f"{KEY_PREFIX}/*/alive", self._on_alive, history=True)
-        except Exception:
-            self._session.close()
-            raise
+        except Exception as exc:
+            self.close()  # whatever was declared, and the session: no zenoh thread outlives a failed open
+            raise TransportError(f"zenoh transport for {robot!r} failed: {' '.join(str(exc).split())}") from exc
 
     # -- zenoh callbacks (zenoh threads): never raise
     def _on_sample(self, sample: Any) -> None:
         try:
-            key = str(sample.key_expr)
-            if key == self._own_key:
-                return
-            self._inbox.push(sample.payload.to_bytes(), _robot_from_key(key))
+            self._inbox.push(sample.payload.to_bytes(), _robot_from_key(str(sample.key_expr)))
         except Exception:  # a callback must never raise into zenoh
-            self.stats.rejected["internal"] += 1
+            self.stats.count("internal")
 
     def _on_alive(self, sample: Any) -> None:
         try:
@@ -208,7 +223,7 @@ class ZenohTransport(InboxTransport):
                 else:
                     self._alive.add(robot)
         except Exception:  # a callback must never raise into zenoh
-            self.stats.rejected["internal"] += 1
+            self.stats.count("internal")
 
     # -- Transport
     def publish(self, msg: EstimateMessage) -> None:
@@ -221,11 +236,14 @@ class ZenohTransport(InboxTransport):
 
     def publish_raw(self, data: bytes, as_robot: str | None = None) -> None:
         """Put raw bytes on this robot's key, or on ``as_robot``'s (fault and forgery injection for tests; not
-        part of :class:`Transport`)."""
+        part of :class:`Transport`). Remote sessions only, as :meth:`publish`."""
+        import zenoh
+
         if as_robot is None:
             self._publisher.put(bytes(data))
         else:
-            self._session.put(estimate_key(_check_robot_id(as_robot)), bytes(data))
+            self._session.put(estimate_key(_check_robot_id(as_robot)), bytes(data),
+                              allowed_destination=zenoh.Locality.REMOTE)
 
     def peers_alive(self, now: float | None = None) -> set[str]:
         """Peers whose liveliness token is up (``now`` is accepted for the protocol; zenoh's lease decides)."""
@@ -238,8 +256,9 @@ class ZenohTransport(InboxTransport):
         self._closed = True
         # closing must not fail half way: the token goes first so peers see us leave at once
         for entity in (self._token, self._alive_sub, self._subscriber, self._publisher):
-            with contextlib.suppress(Exception):
-                entity.undeclare()
+            if entity is not None:
+                with contextlib.suppress(Exception):
+                    entity.undeclare()
         with contextlib.suppress(Exception):
             self._session.close()
 
