@@ -27,7 +27,6 @@ with one line naming the problem and exit status 2.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from collections import Counter
@@ -38,6 +37,7 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
+from app import strict_json
 from perception.calibration import CalibrationError
 from perception.calibration.board import THESIS_BOARD, Board
 from perception.calibration.calibration_file import (
@@ -444,7 +444,7 @@ def run(args: argparse.Namespace) -> int:
     except CalibrationError as exc:
         print(f"calibrate {args.kind}: {exc}", file=sys.stderr)
         return 2
-    print(json.dumps(out) if args.json else format_report(out))
+    print(strict_json.dumps(out) if args.json else format_report(out))
     return 0
 
 

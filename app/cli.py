@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from app.cli_args import output_problems, positive_int
 from sim_fixtures.scenario import SCENARIO_DIR, ScenarioError, load_scenario, resolve_scenario_path
 
 
@@ -18,17 +20,19 @@ def _parser() -> argparse.ArgumentParser:
     sim = sub.add_parser("sim", help="run a scenario in the simulator alone and optionally record a fixture stream")
     sim.add_argument("scenario", help="scenario file, or the name of a shipped one (see `scenario list`)")
     sim.add_argument("--record", type=Path, metavar="DIR", help="write a fixture stream to DIR")
-    sim.add_argument("--max-ticks", type=int, metavar="N", help="stop after N ticks")
+    sim.add_argument("--max-ticks", type=positive_int, metavar="N", help="stop after N ticks")
     sim.add_argument("--rgb-format", choices=("png", "jpeg"), default="png",
                      help="RGB images in the recording: png (lossless, default) or jpeg (smaller)")
     sim.add_argument("--report", type=Path, metavar="FILE", help="write the run summary as JSON")
+    sim.add_argument("--overwrite", action="store_true", help="replace an existing recording at --record DIR")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
 
     run = sub.add_parser("run", help="run the mission on a scenario (simulated) or a recorded fixture stream")
     run.add_argument("scenario", nargs="?", help="scenario file or shipped name, or a recording directory")
     run.add_argument("--config", type=Path, metavar="FILE", help="mission config TOML (over the scenario's [mission])")
     run.add_argument("--headless", action="store_true", help="no viewer (the default: nothing is shown)")
-    run.add_argument("--max-ticks", type=int, metavar="N")
+    run.add_argument("--max-ticks", type=positive_int, metavar="N",
+                     help="stop after N ticks (at most the scenario's duration)")
     run.add_argument("--trace", type=Path, metavar="FILE.jsonl", help="one JSON line per robot per tick")
     run.add_argument("--report", type=Path, metavar="FILE.json")
     run.add_argument("--realtime", action="store_true", help="tick at the configured rate instead of flat out")
@@ -173,11 +177,16 @@ def _sim(args: argparse.Namespace) -> int:
     from app.sim_command import run_sim
 
     scenario = load_scenario(args.scenario)
-    if args.max_ticks is not None and args.max_ticks < 1:
-        print("--max-ticks must be at least 1", file=sys.stderr)
+    problems = output_problems(report=args.report)
+    if args.record is not None and args.record.exists() and not args.record.is_dir():
+        problems.append(f"--record {args.record}: is a file; a recording is a folder")
+    elif args.record is not None and any((args.record / n).exists() for n in ("manifest.json", "frames.jsonl")) \
+            and not args.overwrite:
+        problems.append(f"--record {args.record}: already holds a recording; give --overwrite to replace it")
+    if _refuse(problems):
         return 2
     out = run_sim(scenario, record=args.record, max_ticks=args.max_ticks, rgb_format=args.rgb_format,
-                  report=args.report, progress=not args.quiet)
+                  report=args.report, progress=not args.quiet, overwrite=args.overwrite)
     print(f"{out['scenario']}: {out['ticks']} ticks ({out['sim_time_s']:.1f} s simulated) in {out['wall_s']:.1f} s; "
           f"tick {out['tick_ms_median']:.1f} ms median ({out['realtime_factor']:.1f}x real time)")
     for name, r in out["robots"].items():
@@ -210,6 +219,32 @@ def _recording(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    """``run``, with SIGTERM stopping it as Ctrl-C does from the start: an interruption before the first tick
+    still leaves a report (0 ticks, marked interrupted) and a trace (empty) where they were asked for."""
+    from app.mission_loop import Terminated, sigterm_stops_the_loop
+
+    with sigterm_stops_the_loop():
+        try:
+            return _run_mission_command(args)
+        except (KeyboardInterrupt, Terminated) as exc:
+            if getattr(exc, "report", None) is None:
+                exc.report = _nothing_ran(args, "terminated" if isinstance(exc, Terminated) else "interrupted")
+            raise
+
+
+def _nothing_ran(args: argparse.Namespace, ended: str) -> dict:
+    out = {"scenario": str(args.scenario or args.rig), "ticks": 0, "ended": ended, "interrupted": True,
+           "robots": {}}
+    from app import strict_json
+
+    if args.trace and not args.trace.exists():
+        args.trace.write_text("")
+    if args.report:
+        args.report.write_text(strict_json.dumps(out, indent=2) + "\n")
+    return out
+
+
+def _run_mission_command(args: argparse.Namespace) -> int:
     from app.config import ConfigError, load_mission_config
     from app.mission import run_mission
     from app.record_options import RecorderError, observers
@@ -217,6 +252,8 @@ def _run(args: argparse.Namespace) -> int:
     from perception.detectors.base import DetectorError
     from sim_fixtures.recording import RecordingError, open_stream
 
+    if _refuse(output_problems(trace=args.trace, report=args.report, record=args.record)):
+        return 2
     if args.rig is not None or args.scenario is None:
         from app.rig_command import run_rig
 
@@ -238,10 +275,13 @@ def _run(args: argparse.Namespace) -> int:
             stream = open_stream(target)
             from sim_fixtures.scenario import scenario_from_dict
 
-            scenario = scenario_from_dict(stream.scenario_raw, str(target))
+            scenario = dataclasses.replace(scenario_from_dict(stream.scenario_raw, str(target)), source=str(target))
             source, cameras = iter(stream), stream.cameras
         else:
             scenario = load_scenario(args.scenario)
+            if args.max_ticks is not None and args.max_ticks > scenario.n_ticks:
+                print(f"note: --max-ticks {args.max_ticks} is past {scenario.name}'s {scenario.duration_s:g} s "
+                      f"({scenario.n_ticks} ticks): the run stops there", file=sys.stderr)
         config = load_mission_config(args.config, scenario.mission)
         transport_factory = _fleet_transport(args, config)
         out = run_mission(scenario, config, max_ticks=args.max_ticks, trace=args.trace, report=args.report,
@@ -258,6 +298,25 @@ def _run(args: argparse.Namespace) -> int:
         if path:
             print(f"  wrote {path}")
     return 0
+
+
+def _print_interrupted(args: argparse.Namespace, exc: BaseException, how: str) -> None:
+    """The summary of the ticks that ran (the mission loop hands its report over on the exception), then how the
+    run ended; the trace, report and recording were closed before."""
+    report = getattr(exc, "report", None)
+    if isinstance(report, dict) and report.get("robots"):
+        _print_run(report)
+        for path in (getattr(args, "trace", None), getattr(args, "report", None), getattr(args, "record", None)):
+            if path:
+                print(f"  wrote {path}")
+    print(f"{how} after {report['ticks']} ticks" if isinstance(report, dict) and "ticks" in report else how,
+          file=sys.stderr)
+
+
+def _refuse(problems: list[str]) -> bool:
+    for line in problems:
+        print(line, file=sys.stderr)
+    return bool(problems)
 
 
 def _print_run(out: dict) -> None:
@@ -397,15 +456,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         for line in exc.problems:
             print(f"{exc.source}: {line}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        _print_interrupted(args, exc, "interrupted")
         return 130
     except BaseException as exc:  # SIGTERM during a mission: robots stopped, trace and report written
         from app.mission_loop import Terminated
 
         if not isinstance(exc, Terminated):
             raise
-        print("terminated", file=sys.stderr)
+        _print_interrupted(args, exc, "terminated")
         return 143
     return 1
 

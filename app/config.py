@@ -33,6 +33,7 @@ class DetectorConfig:
     conf_threshold: float = 0.35
     iou_threshold: float = 0.45
     threads: int = 1
+    timeout_s: float = 10.0  # a detection still running past this is taken as a hung detector (counted, skipped)
     providers: tuple[str, ...] = ("TensorrtExecutionProvider", "CUDAExecutionProvider", "CPUExecutionProvider")
     target_class: str = ""  # "" = the scenario's target kind ("person" or "robot")
     # while tracking, the detector runs on a worker thread (perception.detectors.background): a simulated run reads
@@ -185,6 +186,11 @@ class FleetConfig:
     blend: float = 0.5
     max_age_s: float = 0.5  # peers' estimates older than this are not fused
     lease_s: float = 1.0  # a robot silent this long drops out of the fusion and the assignment
+    # plausibility of every fleet message (app.transport.messages.Limits): positions within +- max_position_m on
+    # each axis (the fleet side does not know the room), standard deviations between min_std_m and max_std_m
+    max_position_m: float = 1000.0
+    min_std_m: float = 0.001
+    max_std_m: float = 100.0
     bearing_sigma_deg: float = 1.0  # angular noise of a bearing ray, for the triangulation's covariance
     max_gap_m: float = 0.3  # rays whose closest points are further apart are not triangulated
     gate_m: float = 12.0  # assignment: robots further than this from a target are not sent to it
@@ -318,30 +324,81 @@ def _checked(raw: dict[str, Any], where: str, problems: list[str]) -> MissionCon
     return cfg
 
 
+# (low, high, low excluded): each number's range, beyond finite and not negative (checked while building); the
+# highs are far past any sane robot's value, there to refuse a typo (threads = 100000) before it costs memory
+_POS = True
+RANGES: dict[str, tuple[float, float, bool]] = {
+    "rate_hz": (0, 1000, _POS),
+    "detector.conf_threshold": (0, 1, False), "detector.iou_threshold": (0, 1, False),
+    "detector.threads": (1, 64, False), "detector.latency_ticks": (0, 100, False),
+    "tracking.hamming_max": (0, 64, False), "tracking.iou_min": (0, 1, False), "tracking.fail_limit": (1, 1000, False),
+    "tracking.verify_period": (1, 10000, False), "tracking.confirm_every": (1, 10000, False),
+    "tracking.appearance_min": (0, 1, False), "tracking.gate_m": (0, 100, _POS),
+    "tracking.reach_speed_mps": (0, 20, _POS), "tracking.resize_ratio": (0, 1, _POS),
+    "follow.standoff_m": (0, 50, _POS), "follow.min_distance_m": (0, 50, False),
+    "follow.max_speed_mps": (0, 10, _POS), "follow.approach_speed_mps": (0, 10, False),
+    "follow.max_reverse_mps": (0, 10, False), "follow.give_way_mps": (0, 10, False),
+    "follow.give_way_clearance_m": (0, 10, False), "follow.give_way_horizon_s": (0, 60, False),
+    "follow.max_yaw_rate_rps": (0, 20, _POS), "follow.k_linear": (0, 100, False), "follow.k_yaw": (0, 100, _POS),
+    "follow.k_feedforward": (0, 2, False), "follow.feedforward_std_mps": (0, 100, _POS),
+    "avoid.danger_m": (0, 10, False), "avoid.slow_m": (0, 10, False), "avoid.steer_horizon_s": (0, 60, False),
+    "avoid.reaction_s": (0, 10, False), "avoid.brake_decel_mps2": (0, 100, _POS), "avoid.stop_s": (0, 60, False),
+    "avoid.back_off_s": (0, 60, False), "avoid.back_off_speed_mps": (0, 10, False),
+    "avoid.side_margin_m": (0, 10, False), "avoid.map_every": (1, 1000, False),
+    "avoid.memory_persist_s": (0, 600, False),
+    "target.coast_s": (0, 600, _POS), "target.forget_s": (0, 3600, _POS), "target.accel_std_mps2": (0, 100, _POS),
+    "recovery.go_to_last_known_s": (0, 3600, False), "recovery.arrive_m": (0, 100, False),
+    "recovery.max_speed_mps": (0, 10, False), "recovery.search_angle_deg": (0, 180, False),
+    "recovery.search_yaw_rate_rps": (0, 20, _POS), "recovery.search_s": (0, 3600, False),
+    "recovery.attempts": (1, 100, False), "recovery.plan_clearance_m": (0, 10, False),
+    "recovery.replan_s": (0, 600, _POS), "recovery.lookahead_m": (0, 100, _POS),
+    # localisation_timeout_s 1e9: how a rig waives it (app.rig)
+    "watchdog.frame_timeout_s": (0, 600, _POS), "watchdog.localisation_timeout_s": (0, 1e9, _POS),
+    "drive.max_linear_mps": (0, 20, _POS), "drive.max_angular_rps": (0, 50, _POS),
+    "drive.max_accel_mps2": (0, 1000, _POS), "drive.max_angular_accel_rps2": (0, 5000, _POS),
+    "drive.deadman_s": (0, 60, _POS),
+    "ranging.pixel_sigma_px": (0, 1000, _POS),
+    "fleet.blend": (0, 1, False), "fleet.max_age_s": (0, 600, _POS), "fleet.lease_s": (0, 3600, _POS),
+    "fleet.bearing_sigma_deg": (0, 180, _POS), "fleet.max_gap_m": (0, 100, False), "fleet.gate_m": (0, 1000, _POS),
+    "fleet.switch_penalty_m": (0, 1000, False), "fleet.max_position_m": (0, 1e7, _POS),
+    "fleet.min_std_m": (0, 1, _POS), "fleet.max_std_m": (0, 1e4, _POS), "detector.timeout_s": (0, 3600, _POS),
+    "map.resolution_m": (0, 10, _POS), "map.size_m": (0, 10000, _POS), "map.search_clearance_m": (0, 100, False),
+}
+
+
+def _range_problems(cfg: MissionConfig) -> list[str]:
+    found = []
+    for key, (lo, hi, low_excluded) in RANGES.items():
+        value: Any = cfg
+        for part in key.split("."):
+            value = getattr(value, part, None)
+        if not isinstance(value, int | float) or isinstance(value, bool):
+            continue
+        if (value <= lo if low_excluded else value < lo) or value > hi:
+            low = f"above {lo:g}" if low_excluded else f"at least {lo:g}"
+            found.append(f"{key}: must be {low} and at most {hi:g} (got {value!r})")
+    return found
+
+
 def _check(cfg: MissionConfig, where: str, problems: list[str]) -> None:
     """Checks across keys (each key's type and sign are checked while building)."""
     from app.transport.registry import TRANSPORTS
     from perception.ranging.registry import RANGING_SOURCES
 
-    found: list[str] = []
-    if not problems:
+    found: list[str] = _range_problems(cfg) if not problems else []
+    if not problems and not found:
         f, t = cfg.follow, cfg.tracking
         if f.min_distance_m >= f.standoff_m:
             found.append(f"follow.min_distance_m ({f.min_distance_m}) must be below follow.standoff_m "
                          f"({f.standoff_m})")
+        if cfg.detector.target_class not in ("", "person", "robot"):
+            found.append(f"detector.target_class: must be 'person', 'robot' or '' (the scenario's target kind), not "
+                         f"{cfg.detector.target_class!r}")
         if t.tracker not in ("kcf", "csrt", "mil"):
             found.append(f"tracking.tracker: unknown tracker {t.tracker!r} (known: kcf, csrt, mil)")
-        if t.confirm_every < 1 or t.verify_period < 1 or t.fail_limit < 1:
-            found.append("tracking.confirm_every, verify_period and fail_limit must be at least 1")
-        if cfg.avoid.brake_decel_mps2 <= 0:
-            found.append(f"avoid.brake_decel_mps2: must be above 0 (got {cfg.avoid.brake_decel_mps2})")
-        if cfg.recovery.attempts < 1:
-            found.append(f"recovery.attempts: must be at least 1 (got {cfg.recovery.attempts})")
         if not 0 < cfg.target.coast_s <= cfg.target.forget_s:
             found.append(f"target.coast_s ({cfg.target.coast_s}) must be > 0 and at most target.forget_s "
                          f"({cfg.target.forget_s})")
-        if cfg.rate_hz <= 0:
-            found.append("rate_hz: must be > 0")
         if cfg.ranging.source not in RANGING_SOURCES:
             found.append(f"ranging.source: unknown source {cfg.ranging.source!r} "
                          f"(known: {', '.join(sorted(RANGING_SOURCES))})")
@@ -350,20 +407,15 @@ def _check(cfg: MissionConfig, where: str, problems: list[str]) -> None:
         if cfg.fleet.transport not in TRANSPORTS:
             found.append(f"fleet.transport: unknown transport {cfg.fleet.transport!r} "
                          f"(known: {', '.join(sorted(TRANSPORTS))})")
+        if cfg.fleet.min_std_m >= cfg.fleet.max_std_m:
+            found.append(f"fleet.min_std_m ({cfg.fleet.min_std_m}) must be below fleet.max_std_m "
+                         f"({cfg.fleet.max_std_m})")
         if cfg.fleet.fusion not in ("map", "ci"):
             found.append(f"fleet.fusion: must be 'map' or 'ci', not {cfg.fleet.fusion!r}")
-        if not 0.0 <= cfg.fleet.blend <= 1.0:  # NaN fails this too
-            found.append(f"fleet.blend: must be in [0, 1], not {cfg.fleet.blend!r}")
         m = cfg.map
         if m.enabled and not (0 < m.resolution_m < m.size_m and (m.size_m / m.resolution_m) ** 2 <= 16e6):
             found.append(f"map: resolution_m ({m.resolution_m}) and size_m ({m.size_m}) must give 1 to 16 million "
                          "cells")
-        d = cfg.drive
-        for key in ("max_linear_mps", "max_angular_rps", "max_accel_mps2", "max_angular_accel_rps2", "deadman_s"):
-            if getattr(d, key) <= 0:
-                found.append(f"drive.{key}: must be > 0 (got {getattr(d, key)})")
-        if cfg.fleet.lease_s <= 0 or cfg.fleet.max_age_s <= 0:
-            found.append("fleet.lease_s and fleet.max_age_s must be > 0")
     problems.extend(f"{where}{p}" for p in found)
 
 
@@ -378,8 +430,14 @@ def load_mission_config(path: str | Path | None, scenario_mission: dict[str, Any
 def _read(path: str | Path) -> dict[str, Any]:
     p = Path(path)
     try:
-        return tomllib.loads(p.read_text())
+        return tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError([f"no config file at {p}"], str(p)) from None
+    except IsADirectoryError:
+        raise ConfigError(["is a directory, not a config file"], str(p)) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError([f"not UTF-8 text (byte {exc.start}); TOML files must be UTF-8"], str(p)) from None
+    except OSError as exc:
+        raise ConfigError([f"cannot read the file ({exc.strerror or exc})"], str(p)) from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError([f"not valid TOML: {exc}"], str(p)) from None

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from app import strict_json
 from perception.detection_metrics import ImageDetections, ImageTruth, evaluate
 from perception.detectors.base import Detector, DetectorError
 
@@ -391,7 +392,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: bad detector config: {exc}", file=sys.stderr)
         return 2
     if args.json:
-        print(json.dumps(result, sort_keys=False))
+        print(strict_json.dumps(result, sort_keys=False))
     else:
         print(format_table(result))
     return 0

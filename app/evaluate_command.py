@@ -37,7 +37,6 @@ FREE_MARGIN_M (0.5 m) of it, all from the simulator's truth (``robot_pose_gt``, 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Sequence
@@ -46,6 +45,8 @@ from typing import Any
 
 import numpy as np
 
+from app import strict_json
+from app.cli_args import positive_int
 from sim_fixtures.scenario import Scenario, ScenarioError, load_scenario, resolve_scenario_path
 from sim_fixtures.scenario_families import FAMILIES, family_of, footprint_distance, segment_points, wall_distance
 
@@ -69,7 +70,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jobs", type=int, default=1, metavar="N", help="scenarios at a time, in processes")
     parser.add_argument("--json", action="store_true", help="print one JSON object (rows, families, goals) only")
     parser.add_argument("--plot", type=Path, metavar="FILE.png", help="box and strip plots per family")
-    parser.add_argument("--max-ticks", type=int, metavar="N", help="stop each run after N ticks")
+    parser.add_argument("--max-ticks", type=positive_int, metavar="N", help="stop each run after N ticks")
     parser.add_argument("--config", type=Path, metavar="FILE", help="mission config TOML over each scenario's own")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -449,7 +450,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         plot(result, args.plot)
     if args.json:
-        print(json.dumps(result))
+        print(strict_json.dumps(result))
     else:
         print_table(result)
         if args.plot is not None:

@@ -30,6 +30,8 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
+from app import strict_json
+from app.cli_args import positive_int
 from perception.detectors.base import DetectorError
 from perception.mapping import GridConfig, Mapper, MapperConfig, map_accuracy
 from perception.mapping.io import write_occupancy, write_temperature
@@ -257,14 +259,14 @@ def write_outputs(result: dict[str, Any], out_dir: Path) -> dict[str, str]:
     files = {"map_pgm": pgm, "map_yaml": yml, "temperature_png": t_hi, "temperature_latest_png": t_latest,
              "temperature_yaml": t_yml, "objects_json": objects, "overview_png": overview}
     s["files"] = {k: str(v) for k, v in files.items()}
-    (out_dir / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+    (out_dir / "summary.json").write_text(strict_json.dumps(s, indent=2) + "\n")
     return s["files"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="scenario file or shipped name (e.g. warehouse)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the map files")
-    p.add_argument("--max-ticks", type=int, metavar="N",
+    p.add_argument("--max-ticks", type=positive_int, metavar="N",
                    help="stop after N ticks (default: when the route is done, or at the scenario's end)")
     p.add_argument("--robot", metavar="NAME", help="the mapping robot (default: the first robot with a laser)")
     p.add_argument("--resolution", type=float, default=0.05, metavar="M", help="cell size in metres (default 0.05)")
@@ -307,7 +309,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     s = result["summary"]
     if args.json:
-        print(json.dumps(s))
+        print(strict_json.dumps(s))
         return 0
     acc, pe, pl = s["accuracy"], s["pose_error_mapped"], s["pose_error_localiser"]
     tm = s["timing"]

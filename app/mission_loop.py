@@ -9,10 +9,10 @@ command sink and a clock. The simulator and fixture replay are two implementatio
 from __future__ import annotations
 
 import contextlib
-import json
 import signal
 import threading
 import time
+from array import array
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
@@ -20,10 +20,12 @@ from typing import Any, Protocol
 import py_trees
 from tqdm import tqdm
 
+from app import strict_json
 from app.config import ConfigError, MissionConfig
+from app.fleet_link import RejectionNotice
 from app.robot_io import Clock, CommandSink, FlatOutClock, FrameSource, SourceInfo
 from app.robot_runner import RobotRun, attach_fleet, build_context, calibrated_cameras, make_robot_run, tick_robot
-from app.run_metrics import summarise, truth_fields
+from app.run_metrics import RunSummary, truth_fields
 from app.safety import SafetyLayer
 from app.transport.inprocess import InProcessBus, InProcessTransport
 from perception.frames import CameraInfo, FrameBundle
@@ -87,11 +89,15 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
     mission_t = [bundles[chosen[0]].t if bundles and chosen and chosen[0] in bundles else 0.0]
     runs, transports = _build_runs(info, config, chosen, mission_t, detector_factory, tracker_factory,
                                    transport_factory, live=not isinstance(clock, FlatOutClock))
+    notice = RejectionNotice({n: r.ctx.transport for n, r in runs.items() if r.ctx.transport is not None})
     cameras = {name: dict(d.cameras) for name, d in info.robots.items()}
     for obs in observers:
         obs.start(info.world, runs, cameras)
-    lines: list[dict[str, Any]] = []
-    loop_ms: list[float] = []
+    summaries = {name: RunSummary(info.has_truth) for name in runs}
+    last_t: dict[str, float] = {}
+    stopped: set[str] = set()
+    named: set[str] = set()  # streamed: memory stays flat on long runs
+    loop_ms = array("d")
     send_t = [mission_t[0]]
     if deadman is None:
         deadman = not isinstance(clock, FlatOutClock) or info.world is None
@@ -101,7 +107,7 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
     start = time.perf_counter()
     bar = tqdm(total=n, desc=f"mission {info.name}", unit="tick", disable=not progress)
     ended, pending = "completed", None
-    with _sigterm_stops_the_loop():
+    with sigterm_stops_the_loop():
         try:
             k = 0
             while bundles is not None and (n is None or k < n):
@@ -113,8 +119,11 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
                 t0 = time.perf_counter()
                 for name, run in runs.items():
                     b = bundles.get(name)
-                    if b is None:
+                    if b is None:  # no frame for this robot this tick: past its frame time-out, it is stopped
+                        _stop_if_silent(safety, name, run, last_t, stopped, mission_t[0])
                         continue
+                    last_t[name] = b.t
+                    stopped.discard(name)
                     mission_t[0] = b.t
                     if before_tick:
                         before_tick(name, b)
@@ -123,18 +132,23 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
                     lines_by_robot[name] = line
                 loop_ms.append(1000.0 * (time.perf_counter() - t0))
                 for name, line in lines_by_robot.items():
+                    if name not in named:  # a robot's first line says what ran (plot and replay read it)
+                        named.add(name)
+                        line["source"] = info.source or info.name
                     send_t[0] = line["t"]
                     safety.send(name, tuple(line["cmd"]))
-                    lines.append(line)
+                    summaries[name].add(line)
                     if trace_f:
-                        trace_f.write(json.dumps(line) + "\n")
+                        trace_f.write(strict_json.dumps(line) + "\n")
                 if on_tick:
                     on_tick(lines_by_robot, bundles)
                 for obs in observers:
                     obs.tick(lines_by_robot, bundles, runs)
+                notice.check()  # fleet messages rejected: one console line, rate-limited
                 bar.update(1)
                 k += 1
                 clock.wait()
+            notice.check(final=True)  # what the period held back
         except KeyboardInterrupt as exc:
             ended, pending = "interrupted", exc
         except Terminated as exc:
@@ -151,16 +165,31 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
             for r in runs.values():
                 if r.ctx.background_detector is not None:
                     r.ctx.background_detector.close()
-        out = _report(info, config, runs, lines, loop_ms, time.perf_counter() - start, clock.overruns)
-        out["ended"], out["safety"] = ended, safety.counts()
+        out = _report(info, config, runs, summaries, loop_ms, time.perf_counter() - start, clock.overruns)
+        out["ended"], out["interrupted"], out["safety"] = ended, ended in ("interrupted", "terminated"), \
+            safety.counts()
         for obs in observers:
             obs.close(out)
         if report:
             report.parent.mkdir(parents=True, exist_ok=True)
-            report.write_text(json.dumps(out, indent=2) + "\n")
+            report.write_text(strict_json.dumps(out, indent=2) + "\n")
     if pending is not None:
+        with contextlib.suppress(AttributeError, TypeError):
+            pending.report = out  # the caller can still print the summary of the ticks that ran
         raise pending
     return out
+
+
+def _stop_if_silent(safety: SafetyLayer, name: str, run: RobotRun, last_t: dict[str, float], stopped: set[str],
+                    now: float) -> None:
+    """A robot whose frames stopped while the others' go on gets no tick and so no command: its last one would
+    act on. Past its ``watchdog.frame_timeout_s`` of mission time it is stopped, once per silence."""
+    if name in stopped or name not in last_t:
+        return
+    if now - last_t[name] > run.ctx.config.watchdog.frame_timeout_s:
+        safety.stop(name)
+        stopped.add(name)
+        run.ctx.counters.silent_stops += 1
 
 
 class Terminated(BaseException):
@@ -169,7 +198,7 @@ class Terminated(BaseException):
 
 
 @contextlib.contextmanager
-def _sigterm_stops_the_loop() -> Iterator[None]:
+def sigterm_stops_the_loop() -> Iterator[None]:
     """Turn SIGTERM into :class:`Terminated` while the loop runs (main thread only: Python delivers signals
     there), once: a second SIGTERM during the clean-up and the report is ignored. The previous handler is
     restored after."""
@@ -204,33 +233,40 @@ def _build_runs(info: SourceInfo, config: MissionConfig, chosen: list[str], miss
             return InProcessTransport(robot, bus, clock=clock, lease_s=fc.lease_s)
     runs: dict[str, RobotRun] = {}
     transports: list[Any] = []
-    for name in chosen:
-        rc = config.for_robot(name)
-        cams = dict(info.robots[name].cameras)
-        if rc.calibration:
-            cams = calibrated_cameras(cams, rc)
-        if rc.camera not in cams:
-            raise ConfigError([f"robot {name!r} has no camera {rc.camera!r} (has: {', '.join(sorted(cams))}); "
-                               f"set camera in [mission.robots.{name}]"], "camera")
-        det = detector_factory(name) if detector_factory else None
-        trk = tracker_factory(name) if tracker_factory else None
-        ctx = build_context(name, cams[rc.camera], rc, target_class_for(rc, info.target_class),
-                            info.robots[name].start_pose, det, trk, cameras=cams, live=live)
-        if fleet_on:
-            transports.append(transport_factory(name, lambda: mission_t[0]))
-            attach_fleet(ctx, transports[-1], getattr(transports[-1], "clock", lambda: mission_t[0]))
-        runs[name] = make_robot_run(ctx)
+    try:
+        for name in chosen:
+            rc = config.for_robot(name)
+            cams = dict(info.robots[name].cameras)
+            if rc.calibration:
+                cams = calibrated_cameras(cams, rc)
+            if rc.camera not in cams:
+                raise ConfigError([f"robot {name!r} has no camera {rc.camera!r} (has: {', '.join(sorted(cams))}); "
+                                   f"set camera in [mission.robots.{name}]"], "camera")
+            det = detector_factory(name) if detector_factory else None
+            trk = tracker_factory(name) if tracker_factory else None
+            ctx = build_context(name, cams[rc.camera], rc, target_class_for(rc, info.target_class),
+                                info.robots[name].start_pose, det, trk, cameras=cams, live=live)
+            if fleet_on:
+                transports.append(transport_factory(name, lambda: mission_t[0]))
+                attach_fleet(ctx, transports[-1], getattr(transports[-1], "clock", lambda: mission_t[0]))
+            runs[name] = make_robot_run(ctx)
+    except BaseException:
+        # one robot failing to build (its zenoh port in use) must not leave the others' transports open: their
+        # threads would keep the process alive after the error (issue 22)
+        for t in transports:
+            with contextlib.suppress(Exception):
+                t.close()
+        raise
     return runs, transports
 
 
-def _report(info: SourceInfo, config: MissionConfig, runs: dict[str, RobotRun], lines: list[dict[str, Any]],
-            loop_ms: list[float], wall_s: float, overruns: int) -> dict[str, Any]:
+def _report(info: SourceInfo, config: MissionConfig, runs: dict[str, RobotRun], summaries: dict[str, RunSummary],
+            loop_ms: Sequence[float], wall_s: float, overruns: int) -> dict[str, Any]:
     counters = {name: vars(r.ctx.counters) for name, r in runs.items()}
     for name, r in runs.items():
         if r.ctx.transport is not None:
             counters[name] = {**counters[name], "transport": r.ctx.transport.stats.as_dict()}
-    per_robot = {name: summarise([ln for ln in lines if ln["robot"] == name], loop_ms, wall_s, overruns,
-                                 counters[name], has_truth=info.has_truth) for name in runs}
+    per_robot = {name: summaries[name].report(loop_ms, wall_s, overruns, counters[name]) for name in runs}
     first = next(iter(per_robot.values()), {})
     return {"scenario": info.name, "seed": info.seed, **first, "robots": per_robot, "config": _config_dict(config)}
 

@@ -3,9 +3,9 @@
     target-tracker plot runs/square/trace.jsonl --out runs/square/run.png            # scenario from report.json
     target-tracker plot runs/x/trace.jsonl --out x.png --scenario hide_and_seek --robot tracker
 
-Trace lines do not name their scenario (its walls and obstacles are drawn from the scenario file),
-so it comes from ``--scenario`` or else from the ``report.json`` written beside the trace
-(``report["scenario"]``, a shipped scenario's name). The drawing is app/viz/plot_run.py.
+The scenario (its walls and obstacles are drawn from the scenario file) comes from ``--scenario``, else from
+the trace itself (each robot's first line names its ``source``), else from the ``report.json`` written beside
+the trace (``report["scenario"]``, a shipped scenario's name). The drawing is app/viz/plot_run.py.
 """
 
 from __future__ import annotations
@@ -30,10 +30,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--width", type=int, default=1000, metavar="PX", help="picture width in pixels (default 1000)")
 
 
-def scenario_for(trace: Path, name: str | None) -> Scenario:
-    """``--scenario`` if given, else the one the report beside the trace names; ScenarioError if neither works."""
+def scenario_for(trace: Path, name: str | None, lines: list[dict] | None = None) -> Scenario:
+    """``--scenario`` if given, else the one the trace names (its first line's ``source``: a scenario file, a
+    shipped name or a recording folder), else the one the report beside the trace names; ScenarioError if none
+    works."""
     if name is not None:
         return load_scenario(name)
+    source = next((ln["source"] for ln in lines or () if isinstance(ln.get("source"), str)), None)
+    if source:
+        from_trace = _scenario_from_source(source)
+        if from_trace is not None:
+            return from_trace
     report = trace.parent / "report.json"
     if not report.exists():
         raise ScenarioError([f"cannot tell which scenario {trace} ran (no report.json beside it): "
@@ -50,6 +57,24 @@ def scenario_for(trace: Path, name: str | None) -> Scenario:
                              "pass --scenario NAME_OR_FILE"], "plot") from None
 
 
+def _scenario_from_source(source: str) -> Scenario | None:
+    """The scenario a trace's ``source`` names, or None when it is not one this machine has (a rig file, a path
+    relative to another folder)."""
+    path = Path(source)
+    try:
+        if path.is_dir():
+            from sim_fixtures.recording import RecordingError, open_stream
+            from sim_fixtures.scenario import scenario_from_dict
+
+            try:
+                return scenario_from_dict(open_stream(path).scenario_raw, source)
+            except RecordingError:
+                return None
+        return load_scenario(source)
+    except ScenarioError:
+        return None
+
+
 def run(args: argparse.Namespace) -> int:
     import cv2  # only here: the CLI's start-up stays light
 
@@ -62,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
         trace = read_trace(args.trace)
         robot = args.robot or trace.robots[0]
         lines = trace.for_robot(robot)
-        scenario = scenario_for(args.trace, args.scenario)
+        scenario = scenario_for(args.trace, args.scenario, trace.lines)
         image = draw_run(lines, scenario, width=args.width)
     except TraceError as exc:
         print(f"plot: {exc}", file=sys.stderr)

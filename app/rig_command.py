@@ -6,11 +6,12 @@ Kept out of ``app.cli`` so the command line imports cv2's capture code only when
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from app import strict_json
 
 
 def add_run_arguments(run: argparse.ArgumentParser) -> None:
@@ -92,7 +93,7 @@ def run_rig(args: argparse.Namespace) -> dict[str, Any] | int:
     out["source_ended"] = source.ended
     if args.report:
         args.report.parent.mkdir(parents=True, exist_ok=True)
-        args.report.write_text(json.dumps(out, indent=2) + "\n")
+        args.report.write_text(strict_json.dumps(out, indent=2) + "\n")
     if source.ended:
         print(f"{rig.name}: source ended: {source.ended}", file=sys.stderr)
     return out

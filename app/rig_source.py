@@ -242,8 +242,9 @@ class RigSource:
     """The rig's cameras, read once a tick, as one robot's FrameBundle.
 
     Opening is done here, so a camera that cannot be opened fails at start-up naming itself. A read that
-    fails or passes its deadline leaves that camera's image out of the tick (the tree skips the frame and
-    counts it; its watchdog stops the robot while frames stay away); ``max_failures`` in a row end the run.
+    fails (``ReadFailed``, or any error of the plugin's once running) or passes its deadline leaves that camera's
+    image out of the tick (the tree skips the frame and counts it; its watchdog stops the robot while frames stay
+    away); ``max_failures`` in a row end the run.
     """
 
     def __init__(self, rig: Rig, odometry: OdometrySource | None = None,
@@ -285,7 +286,8 @@ class RigSource:
         self.last_t = t0 or 0.0
         robot = RobotDescription(cameras=infos, start_pose=start_pose)
         self.info = SourceInfo(name=rig.name, robots={rig.robot: robot}, n_ticks=None,
-                               target_class=rig.mission.detector.target_class or "person", has_truth=False)
+                               target_class=rig.mission.detector.target_class or "person", has_truth=False,
+                               source=rig.path)
 
     @staticmethod
     def _first(cam: _Camera) -> tuple[float | None, dict[str, np.ndarray]]:
@@ -337,11 +339,12 @@ class RigSource:
             for cam in self.cameras:
                 try:
                     got = cam.read()
-                except ReadFailed:
+                except Exception as exc:  # ReadFailed, or a driver's own error: that frame did not come
                     cam.failures += 1
                     cam.in_a_row += 1
                     if cam.in_a_row >= cam.spec.max_failures:
-                        self.ended = f"camera {cam.spec.name!r}: {cam.in_a_row} failed reads in a row"
+                        last = "" if isinstance(exc, ReadFailed) else f" (last: {type(exc).__name__}: {exc})"
+                        self.ended = f"camera {cam.spec.name!r}: {cam.in_a_row} failed reads in a row{last}"
                         return None
                     continue
                 if got is None:

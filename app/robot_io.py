@@ -45,6 +45,7 @@ class SourceInfo:
     target_class: str | None = None  # the target's class when the source knows it (the simulator does)
     has_truth: bool = False  # bundles carry ground truth: the report gets RMSE, NEES and collisions
     world: Any = None  # the simulated world (a sim_fixtures Scenario) for viewers that draw it; None on a robot
+    source: str = ""  # what ran: a scenario file, a recording folder or a rig file (the trace names it)
 
 
 class FrameSource(Protocol):

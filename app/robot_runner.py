@@ -19,7 +19,7 @@ import numpy as np
 import py_trees
 
 from app.config import ConfigError, DetectorConfig, MissionConfig
-from app.fleet_link import FleetLink
+from app.fleet_link import FleetLink, fleet_limits, rejected_counts
 from app.tree_log import TreeStatusLog
 from behaviours.context import (
     CLOCK,
@@ -70,7 +70,7 @@ def build_context(robot: str, camera: CameraInfo, config: MissionConfig, target_
         detector = create_detector(d.plugin, **detector_kwargs(d))
     background = None
     if d.latency_ticks > 0:
-        background = BackgroundDetector(detector, None if live else d.latency_ticks)
+        background = BackgroundDetector(detector, None if live else d.latency_ticks, timeout_s=d.timeout_s)
     return MissionContext(
         robot=robot, camera=camera, config=config, detector=detector, background_detector=background,
         tracker_factory=tracker_factory or (lambda: create_tracker(t.tracker, **_tracker_options(t))),
@@ -177,11 +177,12 @@ def _ranging(config: MissionConfig, cameras: dict[str, CameraInfo]) -> Any:
 def attach_fleet(ctx: MissionContext, transport: Any, clock: Callable[[], float]) -> None:
     """Give a robot its fleet link and fusion (before ``make_robot_run``: the tree grows a Fleet branch)."""
     fc = ctx.config.fleet
-    ctx.transport = FleetLink(transport)
+    limits = fleet_limits(fc)  # plausibility of what peers send (issue 22)
+    ctx.transport = FleetLink(transport, clock, fc.max_age_s, limits)
     ctx.fleet_clock = clock
     ctx.fleet = FleetFusion(mode=fc.fusion, max_age_s=fc.max_age_s, bearing_sigma_deg=fc.bearing_sigma_deg,
                             max_gap_m=fc.max_gap_m, gate_m=fc.gate_m, switch_penalty_m=fc.switch_penalty_m,
-                            blend=fc.blend)
+                            blend=fc.blend, max_position_m=limits.max_position_m)
 
 
 def _tracker_options(t: Any) -> dict[str, Any]:
@@ -275,6 +276,7 @@ def _fleet_fields(run: RobotRun, c: Any) -> dict[str, Any]:
         "fleet_assignment": _read(c, FLEET_ASSIGNMENT) or {},
         "fleet_peers": _read(c, FLEET_PEERS) or [],
         "fleet_t": round(float(run.ctx.fleet_clock()), 4),  # the fleet's time line (wall time across processes)
+        "fleet_rejected": rejected_counts(run.ctx.transport.stats),  # running count by reason
     })
     return out
 

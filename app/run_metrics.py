@@ -33,81 +33,140 @@ def truth_fields(line: dict[str, Any], bundle: FrameBundle, camera: str) -> None
 
 def summarise(lines: list[dict[str, Any]], loop_ms: list[float], wall_s: float, overruns: int,
               counters: dict[str, Any], has_truth: bool = True) -> dict[str, Any]:
-    """The report: coverage, modes, loop timing and counters; with truth also the Luo eq. 7 RMSE, NEES,
+    """The report over a list of trace lines (see :class:`RunSummary`, which the mission loop streams into)."""
+    acc = RunSummary(has_truth)
+    for ln in lines:
+        acc.add(ln)
+    return acc.report(loop_ms, wall_s, overruns, counters)
+
+
+class RunSummary:
+    """The report, kept up line by line: a run of any length holds a few numbers per mode and stage, not its
+    lines (an 8-hour run at 15 Hz would otherwise keep 2.6 GB of trace in memory for its final summary).
+
+    The report: coverage, modes, loop timing and counters; with truth also the Luo eq. 7 RMSE, NEES,
     reacquisition delays and collisions."""
-    dt = (lines[1]["t"] - lines[0]["t"]) if len(lines) > 1 else 0.0
-    with_est = [ln for ln in lines
-                if ln["target_est"] is not None and (not has_truth or ln.get("target_gt") is not None)]
-    out: dict[str, Any] = {"ticks": len(lines)}
-    if has_truth:
-        out.update(_truth_summary(lines, with_est, dt))
-    out.update({
-        "estimate_coverage": len(with_est) / len(lines) if lines else 0.0,
-        "reacquisitions": counters.get("reacquisitions", 0),
-        "time_lost_s": sum(ln["mode"] == "lost" for ln in lines) * dt,
-        "modes_s": {m: sum(ln["mode"] == m for ln in lines) * dt for m in sorted({ln["mode"] for ln in lines})},
-        "loop_hz": 1000.0 / float(np.median(loop_ms)) if loop_ms else None,
-        "loop_ms_median": float(np.median(loop_ms)) if loop_ms else None,
-        "loop_ms_p95": float(np.percentile(loop_ms, 95)) if loop_ms else None,
-        "stage_ms_mean": _stage_means(lines),
-        "overruns": overruns, "wall_s": wall_s, "counters": counters,
-    })
-    if has_truth:
-        out["nees"] = _nees(lines, "target_est", "target_cov")
-    out.update(_fleet_summary(lines, has_truth))
-    return out
+
+    def __init__(self, has_truth: bool = True) -> None:
+        self.has_truth = has_truth
+        self.n = 0
+        self.t0: float | None = None
+        self.dt: float | None = None
+        self.with_est = self.on_target = self.unseen = 0
+        self.sq_err, self.max_err = 0.0, -math.inf
+        self.collision_events = self.collision_ticks = 0
+        self.prev_collision = False
+        self.modes: dict[str, int] = {}
+        self.stage_sums: dict[str, float] = {}
+        self.nees = _NeesSum()
+        self.reacq = _Reacquisitions()
+        self.fleet_seen = False
+        self.fleet_with_est = self.following_fleet = 0
+        self.fleet_sq_err = 0.0
+        self.fleet_nees = _NeesSum()
+        self.fleet_last: dict[str, Any] | None = None
+
+    def add(self, ln: dict[str, Any]) -> None:
+        if self.n == 0:
+            self.t0 = ln["t"]
+        elif self.n == 1:
+            self.dt = ln["t"] - self.t0
+        self.n += 1
+        truth = self.has_truth
+        mode = ln["mode"]
+        self.modes[mode] = self.modes.get(mode, 0) + 1
+        for k, v in (ln.get("stage_ms") or {}).items():
+            self.stage_sums[k] = self.stage_sums.get(k, 0.0) + float(v)
+        est = ln["target_est"]
+        if est is not None and (not truth or ln.get("target_gt") is not None):
+            self.with_est += 1
+            if truth:
+                err = math.dist(est, ln["target_gt"])
+                self.sq_err += err * err
+                self.max_err = max(self.max_err, err)
+                self.on_target += _on_target(ln)
+        if truth:
+            if ln.get("target_visible") and ln["target_box"] is None:
+                self.unseen += 1
+            hit = bool(ln.get("collision"))
+            self.collision_events += hit and not self.prev_collision
+            self.collision_ticks += hit
+            self.prev_collision = hit
+            self.reacq.add(ln)
+            self.nees.add(ln, "target_est", "target_cov")
+        if "fleet_est" in ln:
+            self.fleet_seen = True
+        fe = ln.get("fleet_est")
+        if fe is not None and (not truth or ln.get("target_gt") is not None):
+            self.fleet_with_est += 1
+            if truth:
+                self.fleet_sq_err += math.dist(fe, ln["target_gt"]) ** 2
+        if truth:
+            self.fleet_nees.add(ln, "fleet_est", "fleet_cov")
+        self.following_fleet += mode == "following_fleet"
+        if fe is not None and ln.get("fleet_peers"):
+            self.fleet_last = {"final_estimate": fe, "final_assignment": ln.get("fleet_assignment")}
+
+    def report(self, loop_ms, wall_s: float, overruns: int, counters: dict[str, Any]) -> dict[str, Any]:
+        n, dt = self.n, self.dt or 0.0
+        loop = np.asarray(loop_ms, dtype=float)
+        out: dict[str, Any] = {"ticks": n}
+        if self.has_truth:
+            out.update({
+                "rmse_m": math.sqrt(self.sq_err / self.with_est) if self.with_est else None,
+                "max_error_m": float(self.max_err) if self.with_est else None,
+                "on_target_share": self.on_target / self.with_est if self.with_est else None,
+                "reacquisition_delays_s": list(self.reacq.delays),
+                "time_without_target_s": self.unseen * dt,
+                "collisions": self.collision_events, "collision_ticks": self.collision_ticks,
+            })
+        out.update({
+            "estimate_coverage": self.with_est / n if n else 0.0,
+            "reacquisitions": counters.get("reacquisitions", 0),
+            "time_lost_s": self.modes.get("lost", 0) * dt,
+            "modes_s": {m: self.modes[m] * dt for m in sorted(self.modes)},
+            "loop_hz": 1000.0 / float(np.median(loop)) if loop.size else None,
+            "loop_ms_median": float(np.median(loop)) if loop.size else None,
+            "loop_ms_p95": float(np.percentile(loop, 95)) if loop.size else None,
+            "stage_ms_mean": {k: self.stage_sums[k] / n for k in sorted(self.stage_sums)},
+            "overruns": overruns, "wall_s": wall_s, "counters": counters,
+        })
+        if self.has_truth:
+            out["nees"] = self.nees.report()
+        if self.fleet_seen:
+            fleet: dict[str, Any] = {}
+            if self.has_truth:
+                fleet["rmse_m"] = math.sqrt(self.fleet_sq_err / self.fleet_with_est) if self.fleet_with_est \
+                    else None
+            fleet["coverage"] = self.fleet_with_est / n if n else 0.0
+            if self.has_truth:
+                fleet["nees"] = self.fleet_nees.report()
+            last = self.fleet_last or {"final_estimate": None, "final_assignment": None}
+            fleet.update({"following_fleet_s": self.following_fleet * dt, **last})
+            out["fleet"] = fleet
+        return out
 
 
-def _truth_summary(lines: list[dict[str, Any]], with_est: list[dict[str, Any]], dt: float) -> dict[str, Any]:
-    err = [math.dist(ln["target_est"], ln["target_gt"]) for ln in with_est]
-    on_target = [ln for ln in with_est if _on_target(ln)]
-    events = sum(1 for a, b in zip([False] + lines[:-1], lines, strict=False)
-                 if b.get("collision") and not (a and a.get("collision")))
-    return {
-        "rmse_m": float(np.sqrt(np.mean(np.square(err)))) if err else None,
-        "max_error_m": float(max(err)) if err else None,
-        "on_target_share": len(on_target) / len(with_est) if with_est else None,
-        "reacquisition_delays_s": _reacquisition_delays(lines),
-        "time_without_target_s": sum(ln["target_box"] is None for ln in lines if ln.get("target_visible")) * dt,
-        "collisions": events, "collision_ticks": sum(bool(ln.get("collision")) for ln in lines),
-    }
-
-
-def _nees(lines: list[dict[str, Any]], est_key: str, cov_key: str) -> dict[str, Any] | None:
+class _NeesSum:
     """Mean NEES of an estimate against the simulator's truth, with its 95 % band: is the covariance honest?"""
-    rows = [ln for ln in lines if ln.get(est_key) is not None and ln.get(cov_key) is not None
-            and ln.get("target_gt") is not None]
-    if not rows:
-        return None
-    err = np.array([np.subtract(ln[est_key], ln["target_gt"]) for ln in rows])
-    covs = np.array([ln[cov_key] for ln in rows], float)
-    lo, hi = nees_bounds(len(rows))
-    value = mean_nees(err, covs)
-    # consecutive ticks are correlated, so the band (for independent samples) is optimistic: shown as a guide
-    return {"mean": value, "n": len(rows), "band95": [lo, hi], "honest": bool(lo <= value <= hi)}
 
+    def __init__(self) -> None:
+        self.total, self.n = 0.0, 0
 
-def _fleet_summary(lines: list[dict[str, Any]], has_truth: bool) -> dict[str, Any]:
-    if not any("fleet_est" in ln for ln in lines):
-        return {}
-    with_est = [ln for ln in lines if ln.get("fleet_est") is not None
-                and (not has_truth or ln.get("target_gt") is not None)]
-    err = [math.dist(ln["fleet_est"], ln["target_gt"]) for ln in with_est] if has_truth else []
-    # the agreed state while the robot heard its peers (after a peer stops, a robot is on its own)
-    last = next((ln for ln in reversed(lines) if ln.get("fleet_est") is not None and ln.get("fleet_peers")), None)
-    fleet: dict[str, Any] = {}
-    if has_truth:
-        fleet["rmse_m"] = float(np.sqrt(np.mean(np.square(err)))) if err else None
-    fleet["coverage"] = len(with_est) / len(lines) if lines else 0.0
-    if has_truth:
-        fleet["nees"] = _nees(lines, "fleet_est", "fleet_cov")
-    fleet.update({
-        "following_fleet_s": sum(ln["mode"] == "following_fleet" for ln in lines) * (
-            (lines[1]["t"] - lines[0]["t"]) if len(lines) > 1 else 0.0),
-        "final_estimate": None if last is None else last["fleet_est"],
-        "final_assignment": None if last is None else last["fleet_assignment"],
-    })
-    return {"fleet": fleet}
+    def add(self, ln: dict[str, Any], est_key: str, cov_key: str) -> None:
+        est, cov, gt = ln.get(est_key), ln.get(cov_key), ln.get("target_gt")
+        if est is None or cov is None or gt is None:
+            return
+        self.total += mean_nees(np.subtract(est, gt)[None, :], np.asarray(cov, float)[None, :, :])
+        self.n += 1
+
+    def report(self) -> dict[str, Any] | None:
+        if not self.n:
+            return None
+        lo, hi = nees_bounds(self.n)
+        value = self.total / self.n
+        # consecutive ticks are correlated, so the band (for independent samples) is optimistic: shown as a guide
+        return {"mean": value, "n": self.n, "band95": [lo, hi], "honest": bool(lo <= value <= hi)}
 
 
 def _on_target(line: dict[str, Any]) -> bool:
@@ -117,26 +176,23 @@ def _on_target(line: dict[str, Any]) -> bool:
     return d_target < 0.6 and all(d_target < o for o in others)
 
 
-def _reacquisition_delays(lines: list[dict[str, Any]]) -> list[float]:
+class _Reacquisitions:
     """For each stretch without the target: time from its return into view to the tree having it again."""
-    delays, waiting_since, gone = [], None, False
-    for ln in lines:
+
+    def __init__(self) -> None:
+        self.delays: list[float] = []
+        self.waiting_since: float | None = None
+        self.gone = False
+
+    def add(self, ln: dict[str, Any]) -> None:
         has = ln["target_box"] is not None
         if not has and not ln.get("target_visible", False):
-            gone, waiting_since = True, None
-        elif gone and not has and ln.get("target_visible", False) and waiting_since is None:
-            waiting_since = ln["t"]
-        if gone and has:
-            if waiting_since is not None:
-                delays.append(round(ln["t"] - waiting_since, 3))
+            self.gone, self.waiting_since = True, None
+        elif self.gone and not has and ln.get("target_visible", False) and self.waiting_since is None:
+            self.waiting_since = ln["t"]
+        if self.gone and has:
+            if self.waiting_since is not None:
+                self.delays.append(round(ln["t"] - self.waiting_since, 3))
             elif ln.get("target_visible", False):
-                delays.append(0.0)
-            gone, waiting_since = False, None
-    return delays
-
-
-def _stage_means(lines: list[dict[str, Any]]) -> dict[str, float]:
-    keys = sorted({k for ln in lines for k in ln.get("stage_ms", {})})
-    return {k: float(np.mean([ln["stage_ms"].get(k, 0.0) for ln in lines])) for k in keys}
-
-
+                self.delays.append(0.0)
+            self.gone, self.waiting_since = False, None

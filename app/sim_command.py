@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from pathlib import Path
@@ -11,13 +10,14 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from app import strict_json
 from sim_fixtures.recording import Recorder
 from sim_fixtures.scenario import Scenario
 from sim_fixtures.simulator import Simulator
 
 
 def run_sim(scenario: Scenario, record: Path | None = None, max_ticks: int | None = None, rgb_format: str = "png",
-            report: Path | None = None, progress: bool = True, overwrite: bool = True) -> dict[str, Any]:
+            report: Path | None = None, progress: bool = True, overwrite: bool = False) -> dict[str, Any]:
     """Step the scenario (robots follow their scripted commands), record it, and summarise what happened."""
     sim = Simulator(scenario)
     n = scenario.n_ticks if max_ticks is None else max(1, min(max_ticks, scenario.n_ticks))
@@ -44,9 +44,12 @@ def run_sim(scenario: Scenario, record: Path | None = None, max_ticks: int | Non
                 t1 = time.perf_counter()
                 recorder.write(bundles)
                 write_ms.append(1000 * (time.perf_counter() - t1))
-    finally:
+    except BaseException as exc:  # Ctrl-C, SIGTERM, a crash: what was written stays, marked incomplete
         if recorder:
-            recorder.close()
+            recorder.__exit__(type(exc), exc, exc.__traceback__)
+        raise
+    if recorder:
+        recorder.close()
     wall = time.perf_counter() - start
     robots = {}
     for name, b in (bundles or {}).items():
@@ -69,5 +72,5 @@ def run_sim(scenario: Scenario, record: Path | None = None, max_ticks: int | Non
     }
     if report:
         report.parent.mkdir(parents=True, exist_ok=True)
-        report.write_text(json.dumps(out, indent=2) + "\n")
+        report.write_text(strict_json.dumps(out, indent=2) + "\n")
     return out

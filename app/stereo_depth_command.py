@@ -14,13 +14,13 @@ An unreadable image or calibration, or images that do not fit it, give one line 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from app import strict_json
 from perception.calibration import CalibrationError
 from perception.calibration.stereo_formats import load_stereo_calibration
 from perception.depth import DepthError
@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
                "calibration": cal.kind, "f_px": round(rect.f_px, 3), "baseline_m": round(rect.baseline_m, 6),
                "doffs_px": round(rect.doffs_px, 3), "out": str(args.out)}
     if args.json:
-        print(json.dumps(summary))
+        print(strict_json.dumps(summary))
     else:
         med = "no valid pixel" if median is None else f"median {median:.3f} m"
         print(f"{args.out}: {left.shape[1]}x{left.shape[0]} depth, {100 * result.valid_fraction:.1f} % valid, {med}, "

@@ -65,6 +65,9 @@ class Stale(MissionBehaviour):
         if age > w.frame_timeout_s:
             self.feedback_message = f"no good frame for {age:.2f} s"
             return Status.SUCCESS
+        if age < -w.frame_timeout_s:  # the clock went back: the last good frame is from a time line left behind
+            self.feedback_message = f"clock went back {-age:.2f} s"
+            return Status.SUCCESS
         if self.get(LOCALISATION_OK, True) is False:
             self.feedback_message = "localisation stale"
             return Status.SUCCESS

@@ -71,6 +71,11 @@ class Counters:
     fleet_sent: int = 0
     fleet_errors: int = 0
     recovery_attempts: int = 0
+    # sensor and plugin faults survived (tests/faults): the tick carried on without what failed
+    detector_errors: int = 0  # a detect call raised, or returned boxes that are not boxes (that answer dropped)
+    detector_timeouts: int = 0  # a detection ran past the background detector's time-out (the worker is stuck)
+    tracker_rejects: int = 0  # a tracker answer that is no box inside the image, or an update that raised
+    silent_stops: int = 0  # the loop stopped this robot: its frames stopped coming while others' went on
 
 
 @dataclass

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from app import strict_json
 
 
 def median_ms(fn: Callable[[], object], repeats: int) -> float:
@@ -27,4 +28,4 @@ def write_json(path: Path | None, result: dict[str, Any]) -> None:
     if path is None:
         return
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2) + "\n")
+    path.write_text(strict_json.dumps(result, indent=2) + "\n")

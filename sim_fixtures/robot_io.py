@@ -25,7 +25,7 @@ def scenario_target_class(scenario: Scenario) -> str:
 def _info(scenario: Scenario, cameras: Mapping[str, Mapping[str, CameraInfo]], robots: Iterable[str]) -> SourceInfo:
     return SourceInfo(
         name=scenario.name, seed=scenario.seed, n_ticks=scenario.n_ticks, target_class=scenario_target_class(scenario),
-        has_truth=True, world=scenario,
+        has_truth=True, world=scenario, source=scenario.source or scenario.name,
         robots={r: RobotDescription(cameras=dict(cameras.get(r, {})), start_pose=tuple(scenario.robot(r).start_pose))
                 for r in robots})
 

@@ -9,6 +9,7 @@ with theta in radians, matching the trace's ``robot_pose``.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -186,6 +187,7 @@ class Scenario:
     description: str = ""
     mission: dict[str, Any] = field(default_factory=dict)  # mission settings, validated by app.config
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    source: str = field(default="", compare=False)  # the file it was read from ("" when built in code)
 
     @property
     def n_ticks(self) -> int:
@@ -281,9 +283,14 @@ def with_column_supersample(scenario: Scenario, samples: int) -> Scenario:
 def load_scenario(name_or_path: str | Path) -> Scenario:
     path = resolve_scenario_path(name_or_path)
     try:
-        raw = tomllib.loads(path.read_text())
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError([f"not valid TOML: {exc}"], str(path)) from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError([f"not UTF-8 text (byte {exc.start}); TOML files must be UTF-8"], str(path)) from None
+    except IsADirectoryError:
+        raise ScenarioError(["is a directory, not a scenario file"], str(path)) from None
     except OSError as exc:
         raise ScenarioError([f"cannot read: {exc.strerror}"], str(path)) from None
-    return scenario_from_dict(raw, str(path))
+    scenario = scenario_from_dict(raw, str(path))
+    return dataclasses.replace(scenario, source=str(path.resolve()))  # absolute: a trace names it from anywhere

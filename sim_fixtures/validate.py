@@ -52,6 +52,10 @@ _EPS = 1e-9
 # ----------------------------------------------------------------------------------------- formatting
 
 
+MAX_TICKS = 10_000_000  # 185 h at 15 Hz: more is a typo in dt_s, not a scenario
+MAX_CAMERA_SIDE_PX = 8192  # an 8K sensor's width: a 100000-pixel camera would ask numpy for tens of GiB
+
+
 def _g(v: Any) -> str:
     """A number as the TOML author wrote it (ints stay ints)."""
     if isinstance(v, bool):
@@ -349,7 +353,8 @@ def _camera_check(kind: str) -> Check:
     pinhole = kind != "omni_ir"
     pair = kind in ("stereo", "stereo_ir")
     schema, _ = _schema(CameraSpec, {
-        "width": _num(gt=0, integer=True, unit="px"), "height": _num(gt=0, integer=True, unit="px"),
+        "width": _num(gt=0, le=MAX_CAMERA_SIDE_PX, integer=True, unit="px"),
+        "height": _num(gt=0, le=MAX_CAMERA_SIDE_PX, integer=True, unit="px"),
         "hfov_deg": _num(gt=0, lt=180, unit="deg", note="a pinhole camera cannot see 180 deg or more") if pinhole
         else _num(gt=0, le=360, unit="deg"),
         "mount_m": _vec(3, "mount position [x, y, z] in the body frame, metres"),
@@ -662,6 +667,10 @@ def problems(raw: Any) -> list[str]:
         if d is not None and t is not None and not _SCENARIO["duration_s"](d, "") and not _SCENARIO["dt_s"](t, "") \
                 and t > d:
             out.append(f"dt_s: the time step ({_g(t)} s) must not be longer than duration_s ({_g(d)} s)")
+        elif d is not None and t is not None and not _SCENARIO["duration_s"](d, "") \
+                and not _SCENARIO["dt_s"](t, "") and d / t > MAX_TICKS:
+            out.append(f"dt_s: {_g(t)} s over duration_s {_g(d)} s is {d / t:.3g} ticks (at most {MAX_TICKS:.0e}); "
+                       "a longer time step or a shorter scenario")
         _unique_names(raw, out)
         _geometry(raw, out)
     except Exception as exc:  # the validator must never be the thing that crashes

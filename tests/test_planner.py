@@ -33,7 +33,7 @@ def clearance_along(grid: OccupancyGrid, path: Path) -> float:
     """The least distance from any point of the path (sampled every 1 cm) to an occupied cell's centre."""
     occ = grid.cell_centre(np.argwhere(grid.log_odds > grid.l_occ_thresh)[:, ::-1])
     pts = np.concatenate([a + np.linspace(0, 1, max(2, int(np.linalg.norm(b - a) / 0.01)))[:, None] * (b - a)
-                          for a, b in zip(path.points[:-1], path.points[1:])])
+                          for a, b in zip(path.points[:-1], path.points[1:], strict=True)])
     return float(np.min(np.linalg.norm(pts[:, None, :] - occ[None, :, :], axis=2)))
 
 

@@ -62,9 +62,19 @@ def test_lost_and_reacquired_events() -> None:
     assert ev.lost == [3, 6] and ev.reacquired == [5, 7]
 
 
-def test_the_scenario_must_be_known_and_bad_arguments_are_refused(run_dir, tmp_path, capsys) -> None:
+def test_a_trace_alone_names_its_scenario(run_dir, tmp_path) -> None:
     alone = tmp_path / "trace.jsonl"
     shutil.copy(run_dir / "trace.jsonl", alone)
+    first = json.loads(alone.read_text().splitlines()[0])
+    assert first["source"].endswith("square.toml")
+    assert main(["plot", str(alone), "--out", str(tmp_path / "a.png")]) == 0  # no report beside it, no --scenario
+    assert (tmp_path / "a.png").stat().st_size > 0
+
+
+def test_the_scenario_must_be_known_and_bad_arguments_are_refused(run_dir, tmp_path, capsys) -> None:
+    alone = tmp_path / "trace.jsonl"  # a trace that does not name its scenario (written before traces did)
+    lines = [json.loads(x) for x in (run_dir / "trace.jsonl").read_text().splitlines()]
+    alone.write_text("".join(json.dumps({k: v for k, v in ln.items() if k != "source"}) + "\n" for ln in lines))
     assert main(["plot", str(alone), "--out", str(tmp_path / "a.png")]) == 2
     assert "no report.json beside it): pass --scenario" in capsys.readouterr().err
     (tmp_path / "report.json").write_text(json.dumps({"scenario": "scripted"}))

@@ -106,7 +106,7 @@ def test_the_deadman_stops_every_robot_when_commands_stop_coming() -> None:
 def test_limits_are_refused_when_not_positive_or_not_finite() -> None:
     with pytest.raises(ConfigError) as err:
         mission_config({"drive": {"deadman_s": 0.0, "max_linear_mps": 0.5}})
-    assert err.value.problems == ["drive.deadman_s: must be > 0 (got 0.0)"]
+    assert err.value.problems == ["drive.deadman_s: must be above 0 and at most 60 (got 0.0)"]
 
 
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])

@@ -11,13 +11,15 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
+
+from app import strict_json
+from app.cli_args import positive_int
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
-    parser.add_argument("--max-ticks", type=int, metavar="N", help="stop after N ticks")
+    parser.add_argument("--max-ticks", type=positive_int, metavar="N", help="stop after N ticks")
     parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
     parser.add_argument(
         "--od-right",
@@ -81,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         except ValueError as exc:  # map_trials checks --jobs before any stance starts
             print(f"--calibrate: {exc}", file=sys.stderr)
             return 2
-        print(json.dumps(cal) if getattr(args, "json", False) else format_calibration(cal))
+        print(strict_json.dumps(cal) if getattr(args, "json", False) else format_calibration(cal))
         return 0
     if trials is not None:
         from experiments.tmf.trials import format_trials, run_trials
@@ -107,11 +109,11 @@ def run(args: argparse.Namespace) -> int:
                 print(exc, file=sys.stderr)
                 return 1
             print(f"wrote {plot}", file=sys.stderr)
-        print(json.dumps(out) if getattr(args, "json", False) else format_trials(out))
+        print(strict_json.dumps(out) if getattr(args, "json", False) else format_trials(out))
         return 0
     out = run_experiment(max_ticks=max_ticks, progress=progress, settings=settings)
     if getattr(args, "json", False):
-        print(json.dumps(out))
+        print(strict_json.dumps(out))
     else:
         print(format_tables(out))
     return 0

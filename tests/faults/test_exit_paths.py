@@ -1,0 +1,97 @@
+"""Fault injection: the ways a run ends early. Ctrl-C and SIGTERM at any time, before the first tick included,
+leave a valid trace, a strict-JSON report marked ``interrupted`` with the summary of the ticks that ran, and a
+recording rerun can read; and the run's memory does not grow with its length."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.config import load_mission_config
+from app.mission import run_mission
+from bench.soak import long_scenario
+
+RERUN = Path(sys.executable).with_name("rerun")
+
+
+def strict(path: Path) -> dict:
+    def refuse(name: str):
+        raise AssertionError(f"{name} in {path}")
+
+    return json.loads(path.read_text(), parse_constant=refuse)
+
+
+def start_run(tmp_path: Path) -> tuple[subprocess.Popen, Path, Path, Path]:
+    trace, report, rrd = tmp_path / "t.jsonl", tmp_path / "r.json", tmp_path / "x.rrd"
+    proc = subprocess.Popen([sys.executable, "-m", "app", "run", "square", "--realtime", "--quiet", "--trace",
+                             str(trace), "--report", str(report), "--record", str(rrd)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return proc, trace, report, rrd
+
+
+@pytest.mark.realtime
+@pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
+def test_a_signal_mid_run_leaves_trace_report_summary_and_recording(tmp_path, sig, code, word) -> None:
+    proc, trace, report, rrd = start_run(tmp_path)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and (not trace.exists() or trace.read_text().count("\n") < 15):
+        time.sleep(0.2)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == code, err
+    lines = [json.loads(x) for x in trace.read_text().splitlines()]  # every line whole
+    assert len(lines) >= 15
+    r = strict(report)
+    assert r["interrupted"] is True and r["ended"] == word and r["ticks"] == len(lines)
+    assert f"square: {len(lines)} ticks" in out  # the summary of the ticks that ran
+    assert f"{word} after {len(lines)} ticks" in err
+    if RERUN.exists():
+        check = subprocess.run([str(RERUN), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120)
+        assert check.returncode == 0, check.stderr[-2000:]
+
+
+@pytest.mark.parametrize("exc, code, word", [(KeyboardInterrupt, 130, "interrupted"), (None, 143, "terminated")])
+def test_a_signal_before_the_first_tick_still_leaves_a_report_and_a_trace(tmp_path, monkeypatch, capsys, exc, code,
+                                                                           word) -> None:
+    from app import mission
+    from app.cli import main
+    from app.mission_loop import Terminated
+
+    def interrupted(*a, **kw):  # the signal lands while the robots are being built (models load, ports open)
+        raise (exc or Terminated)()
+
+    monkeypatch.setattr(mission, "run_mission", interrupted)
+    trace, report = tmp_path / "t.jsonl", tmp_path / "r.json"
+    assert main(["run", "square", "--trace", str(trace), "--report", str(report), "--quiet"]) == code
+    r = strict(report)
+    assert r["interrupted"] is True and r["ended"] == word and r["ticks"] == 0
+    assert trace.read_text() == ""
+    assert word in capsys.readouterr().err
+
+
+def test_memory_stays_flat_over_a_run() -> None:
+    """The loop streams its metrics: the Python heap after warm-up does not grow with the run's length (it kept
+    every trace line for the final summary, about 6 KB a tick). ``make soak`` measures RSS over 100,000 ticks."""
+    scenario = long_scenario("square", 900, width=160, height=120)
+    config = load_mission_config(None, scenario.mission)
+    heap: list[int] = []
+
+    def on_tick(lines, bundles) -> None:
+        heap.append(tracemalloc.get_traced_memory()[0])
+
+    tracemalloc.start()
+    try:
+        run_mission(scenario, config, max_ticks=900, on_tick=on_tick)
+    finally:
+        tracemalloc.stop()
+    early, late = np.median(heap[200:400]), np.median(heap[700:900])  # medians: one tick's images come and go
+    per_tick = (late - early) / 500
+    assert per_tick < 1500, f"{per_tick:.0f} bytes a tick"  # keeping the lines was about 6000
