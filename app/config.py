@@ -346,7 +346,8 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "avoid.back_off_s": (0, 60, False), "avoid.back_off_speed_mps": (0, 10, False),
     "avoid.side_margin_m": (0, 10, False), "avoid.map_every": (1, 1000, False),
     "avoid.memory_persist_s": (0, 600, False),
-    "target.coast_s": (0, 600, _POS), "target.forget_s": (0, 3600, _POS), "target.accel_std_mps2": (0, 100, _POS),
+    "target.coast_s": (0, 600, False),  # > 0 and <= forget_s: checked across keys
+    "target.forget_s": (0, 3600, _POS), "target.accel_std_mps2": (0, 100, _POS),
     "recovery.go_to_last_known_s": (0, 3600, False), "recovery.arrive_m": (0, 100, False),
     "recovery.max_speed_mps": (0, 10, False), "recovery.search_angle_deg": (0, 180, False),
     "recovery.search_yaw_rate_rps": (0, 20, _POS), "recovery.search_s": (0, 3600, False),

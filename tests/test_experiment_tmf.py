@@ -184,7 +184,9 @@ def test_cli_json(capsys):
 def test_cli_rejects_bad_ticks(capsys):
     p = argparse.ArgumentParser()
     cli.add_arguments(p)
-    assert cli.run(p.parse_args(["--max-ticks", "0"])) == 2
+    with pytest.raises(SystemExit) as exc:  # argparse refuses it: usage and one line, status 2
+        p.parse_args(["--max-ticks", "0"])
+    assert exc.value.code == 2 and "--max-ticks" in capsys.readouterr().err
 
 
 def test_tables_text(result):

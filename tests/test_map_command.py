@@ -93,8 +93,10 @@ def test_map_command_refuses_bad_input(tmp_path) -> None:
     assert code == 2 and "no scenario file" in err
     code, _, err = _cli("map", "square", "--out", str(tmp_path), "--quiet")
     assert code == 2 and "has no robot with a laser" in err
-    code, _, err = _cli("map", "warehouse", "--out", str(tmp_path), "--max-ticks", "0")
-    assert code == 2 and "--max-ticks" in err
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), pytest.raises(SystemExit) as exc:  # argparse: usage and one line
+        main(["map", "warehouse", "--out", str(tmp_path), "--max-ticks", "0"])
+    assert exc.value.code == 2 and "--max-ticks" in err.getvalue()
     code, _, err = _cli("map", "warehouse", "--out", str(tmp_path), "--robot", "nobody", "--quiet")
     assert code == 2 and "no robot 'nobody'" in err
 
