@@ -28,10 +28,17 @@ def _free_port() -> int:
 @pytest.mark.slow
 def test_two_processes_converge_on_the_same_fused_estimate_and_assignment(tmp_path):
     ports = {"stereo_ir": _free_port(), "omni_ir": _free_port()}
+    # Each process simulates its own robot's view of the same scenario, paced on the wall clock: the two
+    # simulations stay in step only while both keep the pace. At 15 Hz the thermal stereo robot's process does not
+    # on this 2-core machine (a tick and its rendering take about 130 ms), so its person walks later than the
+    # other's; at 7.5 Hz both keep up and fuse the same moments.
+    pace = tmp_path / "pace.toml"
+    pace.write_text("rate_hz = 7.5\n")
     procs = {}
     for robot, port in ports.items():
         (other,) = [p for r, p in ports.items() if r != robot]
         cmd = [sys.executable, "-m", "app", "run", "tmf_two_robots", "--robot", robot, "--transport", "zenoh",
+               "--config", str(pace),
                "--listen", f"tcp/127.0.0.1:{port}", "--peer", f"tcp/127.0.0.1:{other}", "--max-ticks", "90",
                "--trace", str(tmp_path / f"{robot}.jsonl"), "--report", str(tmp_path / f"{robot}.json"), "--quiet"]
         procs[robot] = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
