@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 RUN_DIR ?= runs/square
 SCENARIO ?= square
 
-.PHONY: run test test-quick scenarios evaluate bench experiment-tmf experiment-tmf-checks experiment-tmf-trials lint install install-test clean
+.PHONY: run test test-quick scenarios evaluate soak bench experiment-tmf experiment-tmf-checks experiment-tmf-trials lint install install-test clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -59,6 +59,11 @@ scenarios: install
 EVAL_SEED ?= 2027
 EVAL_N ?= 40
 EVAL_FAMILIES := open cluttered occluded crowd walking
+# 100,000 ticks of the whole mission, RSS sampled as it goes (goal: at most 20 MB of growth after warm-up)
+soak: install
+	@mkdir -p runs/bench
+	$(BIN)/python -m bench.soak --ticks 100000 --json runs/bench/soak.json
+
 evaluate: install
 	@rm -rf runs/eval && mkdir -p runs/eval
 	@for f in $(EVAL_FAMILIES); do \

@@ -95,3 +95,51 @@ def test_memory_stays_flat_over_a_run() -> None:
     early, late = np.median(heap[200:400]), np.median(heap[700:900])  # medians: one tick's images come and go
     per_tick = (late - early) / 500
     assert per_tick < 1500, f"{per_tick:.0f} bytes a tick"  # keeping the lines was about 6000
+
+
+def test_a_robot_whose_frames_stop_while_the_others_go_on_is_stopped_by_the_loop() -> None:
+    """One robot's camera goes silent while its peer's frames keep coming: the loop ticks only robots with a
+    frame, so nothing would replace the silent one's last command; past its frame time-out it is stopped, once."""
+    from app.mission_loop import run_robots
+    from sim_fixtures.robot_io import SimulatorIO
+    from sim_fixtures.scenario import load_scenario
+
+    scenario = load_scenario("fleet_relay")
+    io = SimulatorIO(scenario)
+    silent = scenario.robots[-1].name
+
+    class Dropping:  # the simulator, less the silent robot's frames from tick 10 on
+        info = io.info
+
+        def __init__(self) -> None:
+            self.k = 0
+
+        def read(self):
+            bundles, self.k = io.read(), self.k + 1
+            return bundles if bundles is None or self.k <= 10 else {r: b for r, b in bundles.items() if r != silent}
+
+        def close(self) -> None:
+            io.close()
+
+    class Spy:  # the simulator's sink, its stops kept
+        def __init__(self) -> None:
+            self.stops: list[str] = []
+
+        def send(self, robot, command) -> None:
+            io.send(robot, command)
+
+        def stop(self, robot) -> None:
+            self.stops.append(robot)
+            io.stop(robot)
+
+        def close(self) -> None:
+            pass
+
+    spy = Spy()
+    config = load_mission_config(None, scenario.mission)
+    out = run_robots(Dropping(), spy, config, max_ticks=30)
+    assert out["robots"][silent]["counters"]["silent_stops"] == 1
+    assert out["robots"][silent]["ticks"] == 10
+    assert spy.stops.count(silent) >= 2  # the loop's, while the others ran on, then the end's
+    others = [r for r in out["robots"] if r != silent]
+    assert all(out["robots"][r]["ticks"] == 30 and out["robots"][r]["counters"]["silent_stops"] == 0 for r in others)
