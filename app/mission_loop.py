@@ -91,12 +91,16 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
                                    transport_factory, live=not isinstance(clock, FlatOutClock))
     notice = RejectionNotice({n: r.ctx.transport for n, r in runs.items() if r.ctx.transport is not None})
     cameras = {name: dict(d.cameras) for name, d in info.robots.items()}
-    for obs in observers:
-        obs.start(info.world, runs, cameras)
-    summaries = {name: RunSummary(info.has_truth) for name in runs}
-    last_t: dict[str, float] = {}
+    try:
+        for obs in observers:
+            obs.start(info.world, runs, cameras)
+    except BaseException:  # a recorder that cannot start: nothing ran, but the transports and workers are open
+        _close_runs(runs, transports)
+        raise
+    summaries = {name: RunSummary(info.has_truth) for name in runs}  # streamed: memory stays flat on long runs
+    last_t: dict[str, float] = {}  # each robot's last frame time (a robot whose frames stop is stopped)
     stopped: set[str] = set()
-    named: set[str] = set()  # streamed: memory stays flat on long runs
+    named: set[str] = set()
     loop_ms = array("d")
     send_t = [mission_t[0]]
     if deadman is None:
@@ -160,11 +164,7 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
             bar.close()
             if trace_f:
                 trace_f.close()
-            for t in transports:
-                t.close()
-            for r in runs.values():
-                if r.ctx.background_detector is not None:
-                    r.ctx.background_detector.close()
+            _close_runs(runs, transports)
         out = _report(info, config, runs, summaries, loop_ms, time.perf_counter() - start, clock.overruns)
         out["ended"], out["interrupted"], out["safety"] = ended, ended in ("interrupted", "terminated"), \
             safety.counts()
@@ -178,6 +178,14 @@ def run_robots(source: FrameSource, sink: CommandSink, config: MissionConfig, *,
             pending.report = out  # the caller can still print the summary of the ticks that ran
         raise pending
     return out
+
+
+def _close_runs(runs: dict[str, RobotRun], transports: list[Any]) -> None:
+    for t in transports:
+        t.close()
+    for r in runs.values():
+        if r.ctx.background_detector is not None:
+            r.ctx.background_detector.close()
 
 
 def _stop_if_silent(safety: SafetyLayer, name: str, run: RobotRun, last_t: dict[str, float], stopped: set[str],

@@ -9,15 +9,11 @@ import signal
 import subprocess
 import sys
 import time
-import tracemalloc
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from app.config import load_mission_config
-from app.mission import run_mission
-from bench.soak import long_scenario
 
 RERUN = Path(sys.executable).with_name("rerun")
 
@@ -77,23 +73,28 @@ def test_a_signal_before_the_first_tick_still_leaves_a_report_and_a_trace(tmp_pa
     assert word in capsys.readouterr().err
 
 
+MEMORY_PROBE = """
+import sys, tracemalloc
+import numpy as np
+from app.config import load_mission_config
+from app.mission import run_mission
+from bench.soak import long_scenario
+scenario = long_scenario("square", 600, width=160, height=120)
+heap = []
+tracemalloc.start()
+run_mission(scenario, load_mission_config(None, scenario.mission), max_ticks=600,
+            on_tick=lambda lines, bundles: heap.append(tracemalloc.get_traced_memory()[0]))
+print((np.median(heap[450:600]) - np.median(heap[150:300])) / 300)
+"""
+
+
 def test_memory_stays_flat_over_a_run() -> None:
     """The loop streams its metrics: the Python heap after warm-up does not grow with the run's length (it kept
-    every trace line for the final summary, about 6 KB a tick). ``make soak`` measures RSS over 100,000 ticks."""
-    scenario = long_scenario("square", 900, width=160, height=120)
-    config = load_mission_config(None, scenario.mission)
-    heap: list[int] = []
-
-    def on_tick(lines, bundles) -> None:
-        heap.append(tracemalloc.get_traced_memory()[0])
-
-    tracemalloc.start()
-    try:
-        run_mission(scenario, config, max_ticks=900, on_tick=on_tick)
-    finally:
-        tracemalloc.stop()
-    early, late = np.median(heap[200:400]), np.median(heap[700:900])  # medians: one tick's images come and go
-    per_tick = (late - early) / 500
+    every trace line for the final summary, about 6 KB a tick). Measured in a process of its own, so that what
+    other tests left behind does not count; ``make soak`` measures RSS over 100,000 ticks."""
+    out = subprocess.run([sys.executable, "-c", MEMORY_PROBE], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    per_tick = float(out.stdout.strip().splitlines()[-1])  # medians: one tick's images come and go
     assert per_tick < 1500, f"{per_tick:.0f} bytes a tick"  # keeping the lines was about 6000
 
 
