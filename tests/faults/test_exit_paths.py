@@ -27,9 +27,12 @@ def strict(path: Path) -> dict:
 
 def start_run(tmp_path: Path) -> tuple[subprocess.Popen, Path, Path, Path]:
     trace, report, rrd = tmp_path / "t.jsonl", tmp_path / "r.json", tmp_path / "x.rrd"
+    # a shell's background job (CI's, nohup's) ignores SIGINT, and a child would inherit that: Ctrl-C's default
+    # comes back in the child, so that Python turns it into KeyboardInterrupt as in a terminal
     proc = subprocess.Popen([sys.executable, "-m", "app", "run", "square", "--realtime", "--quiet", "--trace",
                              str(trace), "--report", str(report), "--record", str(rrd)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     return proc, trace, report, rrd
 
 
