@@ -11,14 +11,18 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
+# setuptools says, for a flat layout's editable install, that folders named like the packages take precedence
+# on import (an InformationOnly notice, not a deprecation): that is this layout's intent, so the notice is muted
+PIP_QUIET_NOTICE := PYTHONWARNINGS="ignore:Editable installation:UserWarning"
+
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e .
+	$(PIP_QUIET_NOTICE) $(BIN)/python -m pip install --quiet -e .
 	touch $@
 
 # the tests include the training pipeline's, the zenoh transport's and the ROS 2 wire's: the test environment has
 # the train (CPU torch), fleet (eclipse-zenoh) and ros2 (rosbags, eclipse-zenoh) extras
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test,train,fleet,ros2]"
+	$(PIP_QUIET_NOTICE) $(BIN)/python -m pip install --quiet -e ".[test,train,fleet,ros2]"
 	touch $@ $(VENV)/.installed
 
 install: $(VENV)/.installed

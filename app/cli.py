@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -456,6 +458,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         for line in exc.problems:
             print(f"{exc.source}: {line}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the output went to a reader that closed (`| head`): nothing more to say to it
+        with contextlib.suppress(OSError):
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - the interpreter's own flush at exit goes there
+        return 0
     except KeyboardInterrupt as exc:
         _print_interrupted(args, exc, "interrupted")
         return 130
