@@ -16,7 +16,7 @@ settings.register_profile("explore", derandomize=False, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
 
-class _KeepRuns:
+class KeepRuns:
     """A mission observer that keeps each robot's run (its context: the map, the counters) for the asserts."""
 
     def start(self, world, runs, cameras) -> None:
@@ -39,7 +39,7 @@ def hide_and_seek_run(tmp_path_factory):
 
     sc = load_scenario("hide_and_seek")
     trace = tmp_path_factory.mktemp("hide_and_seek") / "trace.jsonl"
-    keep = _KeepRuns()
+    keep = KeepRuns()
     report = run_mission(sc, mission_config(sc.mission), trace=trace, observers=[keep])
     lines = [json.loads(line) for line in trace.read_text().splitlines()]
     return SimpleNamespace(report=report, lines=lines, runs=keep.runs, scenario=sc)

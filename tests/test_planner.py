@@ -9,24 +9,11 @@ import numpy as np
 import pytest
 from skimage.graph import MCP_Geometric
 
-from perception.mapping.grid import GridConfig, OccupancyGrid
+from perception.mapping.grid import OccupancyGrid
 from perception.mapping.planner import Path, PlannerConfig, Replanner, blocked_cells, plan_path
+from tests.grids import free_grid, occupy
 
 RADIUS = 0.19
-
-
-def free_grid(size: float = 10.0, res: float = 0.1) -> OccupancyGrid:
-    grid = OccupancyGrid(GridConfig(resolution_m=res, size_m=(size, size), origin_m=(-size / 2, -size / 2)))
-    grid.log_odds[:] = grid.l_min
-    return grid
-
-
-def occupy(grid: OccupancyGrid, x0: float, y0: float, x1: float, y1: float) -> OccupancyGrid:
-    rows, cols = grid.shape
-    centres = grid.cell_centre(np.stack(np.meshgrid(np.arange(cols), np.arange(rows)), axis=-1))
-    inside = (centres[..., 0] >= x0) & (centres[..., 0] <= x1) & (centres[..., 1] >= y0) & (centres[..., 1] <= y1)
-    grid.log_odds[inside] = grid.l_max
-    return grid
 
 
 def clearance_along(grid: OccupancyGrid, path: Path) -> float:

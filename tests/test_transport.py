@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import socket
 import subprocess
 import time
 from pathlib import Path
@@ -17,6 +16,7 @@ from app.transport.inprocess import InProcessBus, InProcessTransport
 from app.transport.messages import REASONS, VERSION, EstimateMessage, MessageError, decode
 from app.transport.registry import TRANSPORTS, create_transport
 from perception.fusion import SensorEstimate
+from tests.net import free_port, wait_for, zenoh_pair_of
 
 NOW = 1000.0
 
@@ -237,21 +237,6 @@ def test_registry_creates_and_refuses():
 # ---------------------------------------------------------------- zenoh (loopback only)
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(cond, timeout: float = 3.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(0.005)
-    return bool(cond())
-
-
 def poll_until(t, n: int, timeout: float = 3.0) -> list[EstimateMessage]:
     got: list[EstimateMessage] = []
     deadline = time.monotonic() + timeout
@@ -263,18 +248,7 @@ def poll_until(t, n: int, timeout: float = 3.0) -> list[EstimateMessage]:
 
 @pytest.fixture
 def zenoh_pair():
-    pytest.importorskip("zenoh")
-    from app.transport.zenoh_transport import ZenohTransport
-
-    pa = free_port()
-    a = ZenohTransport("a", listen=[f"tcp/127.0.0.1:{pa}"], lease_s=1.0)
-    b = ZenohTransport("b", listen=[f"tcp/127.0.0.1:{free_port()}"], connect=[f"tcp/127.0.0.1:{pa}"], lease_s=1.0)
-    try:
-        assert wait_for(lambda: a.peers_alive(0) == {"b"} and b.peers_alive(0) == {"a"})
-        yield a, b, pa
-    finally:
-        b.close()
-        a.close()
+    yield from zenoh_pair_of()
 
 
 def test_zenoh_two_peers_exchange(zenoh_pair):

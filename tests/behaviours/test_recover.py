@@ -30,8 +30,8 @@ from behaviours.context import (
     TARGET_STATUS,
 )
 from behaviours.tree import build_mission_tree, build_recover
-from perception.mapping.grid import GridConfig, OccupancyGrid
 from tests.behaviours.conftest import Board, tick
+from tests.grids import free_grid, occupy
 
 Status = py_trees.common.Status
 DT = 0.25
@@ -45,22 +45,6 @@ def drive(board: Board, dt: float) -> None:
     th = th + wz * dt
     board[ROBOT_POSE] = np.array([x + vx * math.cos(th) * dt, y + vx * math.sin(th) * dt,
                                   (th + math.pi) % (2 * math.pi) - math.pi])
-
-
-def free_grid() -> OccupancyGrid:
-    """A 10 m map around the origin, every cell known free."""
-    grid = OccupancyGrid(GridConfig(resolution_m=0.1, size_m=(10.0, 10.0), origin_m=(-5.0, -5.0)))
-    grid.log_odds[:] = grid.l_min
-    return grid
-
-
-def occupy(grid: OccupancyGrid, x0: float, y0: float, x1: float, y1: float) -> OccupancyGrid:
-    """Mark occupied every cell whose centre lies in [x0, x1] x [y0, y1]."""
-    rows, cols = grid.shape
-    centres = grid.cell_centre(np.stack(np.meshgrid(np.arange(cols), np.arange(rows)), axis=-1))
-    inside = (centres[..., 0] >= x0) & (centres[..., 0] <= x1) & (centres[..., 1] >= y0) & (centres[..., 1] <= y1)
-    grid.log_odds[inside] = grid.l_max
-    return grid
 
 
 def lost_board(ctx, last_known=(5.0, 0.0), pose=(0.0, 0.0, 0.0)) -> Board:

@@ -11,7 +11,6 @@ import contextlib
 import io
 import json
 import math
-import socket
 import subprocess
 import sys
 import time
@@ -25,6 +24,8 @@ from app.transport import DEFAULT_PEER_QUEUE_LEN, TransportError, TransportStats
 from app.transport.inprocess import InProcessBus, InProcessTransport
 from app.transport.messages import EstimateMessage, Limits
 from perception.fleet_fusion import FleetFusion, Observation
+from tests import net
+from tests.net import free_port
 
 ROOT = Path(__file__).resolve().parents[2]
 NOW = 1000.0
@@ -55,17 +56,8 @@ def pair(**kw):
     return bus, clock, InProcessTransport("a", bus, clock, **kw), InProcessTransport("b", bus, clock)
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(cond, timeout: float = 5.0) -> bool:  # a guard against hanging, not a timing figure
-    deadline = time.monotonic() + timeout
-    while not cond() and time.monotonic() < deadline:
-        time.sleep(0.01)
-    return bool(cond())
+def wait_for(cond, timeout: float = 5.0) -> bool:
+    return net.wait_for(cond, timeout)
 
 
 # ---------------------------------------------------------------- 1. a finite but absurd estimate
@@ -154,18 +146,8 @@ def test_fault_forged_other_robot_identity_is_counted_as_robot_mismatch():
 
 @pytest.fixture
 def zenoh_pair():
-    pytest.importorskip("zenoh")
-    from app.transport.zenoh_transport import ZenohTransport
-
-    pa = free_port()
-    a = ZenohTransport("a", listen=[f"tcp/127.0.0.1:{pa}"], lease_s=1.0)
-    b = ZenohTransport("b", listen=[f"tcp/127.0.0.1:{free_port()}"], connect=[f"tcp/127.0.0.1:{pa}"], lease_s=1.0)
-    try:
-        assert wait_for(lambda: a.peers_alive(0) == {"b"} and b.peers_alive(0) == {"a"})
+    for a, b, _ in net.zenoh_pair_of():
         yield a, b
-    finally:
-        b.close()
-        a.close()
 
 
 def test_fault_forged_message_on_own_zenoh_key_is_counted_not_silently_dropped(zenoh_pair):

@@ -39,6 +39,7 @@ from perception.target_filter import TargetFilter
 from sim_fixtures.builder import build_scenario, robot_target, tracker
 from sim_fixtures.scripted import ScriptedDetector, ScriptedTracker
 from sim_fixtures.simulator import Simulator
+from tests.conftest import KeepRuns
 
 N = 32  # ticks of a run (15 Hz): about 2 s
 RATE = 15.0
@@ -103,19 +104,6 @@ class Sink:
         return [c for kind, c in self.events if kind == "send" and c is not None]
 
 
-class Keep:
-    """An observer that keeps the robots' runs (their contexts: counters, localiser, filters) for the asserts."""
-
-    def start(self, world, runs, cameras) -> None:
-        self.runs = runs
-
-    def tick(self, lines, bundles, runs) -> None:
-        pass
-
-    def close(self, report) -> None:
-        pass
-
-
 @dataclasses.dataclass
 class Run:
     report: dict[str, Any]
@@ -154,7 +142,7 @@ def run(bundles: list[FrameBundle], *, settings: dict | None = None,
     scripted = ScriptedDetector(label="robot")
     det = detector(scripted) if detector else scripted
     trk = tracker_(scripted) if tracker_ else ScriptedTracker(scripted)
-    keep, sink, lines = Keep(), Sink(), []
+    keep, sink, lines = KeepRuns(), Sink(), []
 
     def tick(by_robot, bundles_) -> None:
         lines.extend(by_robot.values())
