@@ -111,6 +111,9 @@ class AvoidConfig:
     back_off_s: float = 1.2
     back_off_speed_mps: float = 0.15
     side_margin_m: float = 0.1  # the path checked: the robot's width plus this on each side
+    # an obstacle on the chosen arc but not on one within this much yaw rate of it: drive that arc instead
+    # (stage "adjust"; the chosen mode stays): a pursuit that cuts a corner past a box beside it bends away
+    adjust_yaw_rps: float = 0.5
     map_every: int = 2  # rebuild the free-space map every N frames (3 cm of travel per frame at full speed)
     memory_persist_s: float = 0.8  # an obstacle cell is remembered once seen over this long (bodies walk on)
 
@@ -119,6 +122,9 @@ class AvoidConfig:
 class RecoveryConfig:
     go_to_last_known_s: float = 8.0
     arrive_m: float = 0.7  # stop this short of the last known position
+    # ... carried on at the target's last velocity for at most this long (perception.target_state.
+    # expected_position): GoToLastKnown drives, and Search turns first, to where it should be by now
+    predict_s: float = 3.0
     max_speed_mps: float = 0.6  # driving to it: where it was is behind an obstacle, or out of view, as often as not
     search_angle_deg: float = 60.0
     search_yaw_rate_rps: float = 0.7
@@ -344,11 +350,12 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "avoid.danger_m": (0, 10, False), "avoid.slow_m": (0, 10, False), "avoid.steer_horizon_s": (0, 60, False),
     "avoid.reaction_s": (0, 10, False), "avoid.brake_decel_mps2": (0, 100, _POS), "avoid.stop_s": (0, 60, False),
     "avoid.back_off_s": (0, 60, False), "avoid.back_off_speed_mps": (0, 10, False),
-    "avoid.side_margin_m": (0, 10, False), "avoid.map_every": (1, 1000, False),
+    "avoid.side_margin_m": (0, 10, False), "avoid.adjust_yaw_rps": (0, 20, False), "avoid.map_every": (1, 1000, False),
     "avoid.memory_persist_s": (0, 600, False),
     "target.coast_s": (0, 600, False),  # > 0 and <= forget_s: checked across keys
     "target.forget_s": (0, 3600, _POS), "target.accel_std_mps2": (0, 100, _POS),
     "recovery.go_to_last_known_s": (0, 3600, False), "recovery.arrive_m": (0, 100, False),
+    "recovery.predict_s": (0, 600, False),
     "recovery.max_speed_mps": (0, 10, False), "recovery.search_angle_deg": (0, 180, False),
     "recovery.search_yaw_rate_rps": (0, 20, _POS), "recovery.search_s": (0, 3600, False),
     "recovery.attempts": (1, 100, False), "recovery.plan_clearance_m": (0, 10, False),

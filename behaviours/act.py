@@ -30,15 +30,16 @@ from behaviours.context import (
     TARGET_ESTIMATE,
     TARGET_EVER_SEEN,
     TARGET_LAST_KNOWN,
+    TARGET_LAST_VELOCITY,
     TARGET_RAY,
     TARGET_STATUS,
     TARGET_VELOCITY,
     MissionBehaviour,
 )
-from perception.avoidance import CLEAR, SLOW, STEER, AvoidEscalation, safe_speed, stopping_distance
+from perception.avoidance import ADJUST, CLEAR, SLOW, STEER, AvoidEscalation, safe_speed, stopping_distance
 from perception.mapping.planner import PlannerConfig, Replanner
 from perception.obstacles import path_distance
-from perception.target_state import LOST
+from perception.target_state import LOST, expected_position
 
 Status = py_trees.common.Status
 STOP = (0.0, 0.0, 0.0)
@@ -274,14 +275,15 @@ class TimedStage(MissionBehaviour):
 
 
 class GoToLastKnown(TimedStage):
-    """Drive to where the target was last measured, stopping short; done on arrival or timeout.
+    """Drive to where the target was last measured, carried on at its last velocity (``recovery.predict_s``,
+    :func:`expected_target`), stopping short; done on arrival or timeout.
 
     With a map, it drives along the shortest path on the map that keeps clear of what the map shows occupied
     (``perception.mapping.planner``), re-planned every ``replan_s`` as the map fills in: where the target was
     is behind an obstacle as often as not. Without a map, or with no path on it, it drives straight there and
     leaves the obstacles to AvoidObstacles."""
 
-    READS = (CLOCK, TARGET_LAST_KNOWN, ROBOT_POSE, MAP_GRID)
+    READS = (CLOCK, TARGET_LAST_KNOWN, TARGET_LAST_VELOCITY, ROBOT_POSE, MAP_GRID)
     WRITES = (CMD_VELOCITY, MODE, RECOVERY_PATH)
 
     def __init__(self, name: str, ctx) -> None:
@@ -297,11 +299,10 @@ class GoToLastKnown(TimedStage):
         if self.elapsed() > r.go_to_last_known_s:
             self.feedback_message = "timed out"
             return Status.SUCCESS
-        last = self.get(TARGET_LAST_KNOWN)
-        if last is None:
-            return Status.SUCCESS
-        goal = last[0]
         grid = self.get(MAP_GRID)
+        goal, carried = expected_target(self, grid)
+        if goal is None:
+            return Status.SUCCESS
         if grid is not None and grid.is_occupied(goal):  # measured on an obstacle's face: go to free floor by it
             free = grid.nearest_free(goal, max_radius_m=1.0, clearance_m=0.2)
             goal = goal if free is None else free
@@ -328,8 +329,30 @@ class GoToLastKnown(TimedStage):
         wz = float(np.clip(f.k_yaw * bearing, -f.max_yaw_rate_rps, f.max_yaw_rate_rps))
         self.set(CMD_VELOCITY, (v, 0.0, wz))
         self.set(MODE, "going_to_last_known")
-        self.feedback_message = f"{rng:.2f} m to the last known position{how}"
+        where = "where it was heading" if carried else "the last known position"
+        self.feedback_message = f"{rng:.2f} m to {where}{how}"
         return Status.RUNNING
+
+
+def expected_target(behaviour: MissionBehaviour, grid) -> tuple[np.ndarray | None, bool]:
+    """Where the lost target should be now (``perception.target_state.expected_position`` over
+    ``recovery.predict_s``), and whether it was carried on from where it was last measured; (None, False)
+    without a last known position. The carried part stops short of the first thing the map shows occupied
+    on the way: a walker turns at a wall."""
+    last = behaviour.get(TARGET_LAST_KNOWN)
+    if last is None:
+        return None, False
+    xy = np.asarray(last[0], dtype=np.float64)
+    now = behaviour.get(CLOCK, float(last[1]))
+    goal = expected_position(xy, float(last[1]), behaviour.get(TARGET_LAST_VELOCITY), now,
+                             behaviour.ctx.config.recovery.predict_s)
+    if grid is not None and float(np.hypot(*(goal - xy))) > 1e-6:
+        hit = grid.first_occupied_along(xy, goal)
+        if hit is not None:
+            back = xy - np.asarray(hit, dtype=np.float64)
+            gap = float(np.hypot(*back))
+            goal = np.asarray(hit, dtype=np.float64) + back * min(1.0, 0.25 / gap) if gap > 1e-6 else xy
+    return goal, float(np.hypot(*(goal - xy))) > 0.05
 
 
 def _replanner(r) -> Replanner:
@@ -338,12 +361,22 @@ def _replanner(r) -> Replanner:
 
 
 class Search(TimedStage):
-    """Turn left by the search angle, then right past the start by the same angle, then sweep all round. Fails
-    when the sweep is done or its time is up without the target (the attempt failed: Recover retries or
-    gives up); while it runs, Decide's FollowTarget branch takes over the moment the target is back."""
+    """Turn by the search angle to the side where the target should be now, then the other way past the start by
+    the same angle, then sweep all round. Fails when the sweep is done or its time is up without the target (the
+    attempt failed: Recover retries or gives up); while it runs, Decide's FollowTarget branch takes over the
+    moment the target is back.
 
-    READS = (CLOCK, ROBOT_POSE, MAP_GRID)
+    The first side: the side of the robot's heading where the target should be now (:func:`expected_target`: its
+    last measured position carried on at its last velocity); after GoToLastKnown the robot stands by where the
+    target was, facing the way it came. Without a
+    velocity worth the name, the side of the last known position; left when that is straight ahead. Never first
+    toward a wall the map shows within ``map.search_clearance_m``.
+    """
+
+    READS = (CLOCK, ROBOT_POSE, MAP_GRID, TARGET_LAST_KNOWN, TARGET_LAST_VELOCITY)
     WRITES = (CMD_VELOCITY, MODE)
+
+    SIDE_DEG = 10.0  # a predicted bearing nearer straight ahead than this picks no side
 
     def initialise(self) -> None:
         super().initialise()
@@ -366,7 +399,7 @@ class Search(TimedStage):
         self.turned += _wrap(heading - self.last_heading)
         self.last_heading = heading
         a = math.radians(r.search_angle_deg)
-        # first side, other side, then a full sweep (left first unless the map shows a wall there)
+        # first side, other side, then a full sweep
         targets = tuple(self.sign * g for g in (a, -a, -a + 2 * math.pi))
         while self.phase < len(targets):
             goal = targets[self.phase]
@@ -384,22 +417,33 @@ class Search(TimedStage):
         self.feedback_message = (*sides, "wide sweep")[self.phase] + self.why
         return Status.RUNNING
 
+    def expected_bearing(self, pose) -> tuple[float | None, str]:
+        """The bearing (from the robot's heading) of where the target should be now, and why; None without a
+        last known position, or standing on it."""
+        xy, carried = expected_target(self, self.get(MAP_GRID))
+        if xy is None or float(np.hypot(*(xy - pose[:2]))) < 0.05:
+            return None, ""
+        return body_frame(pose, xy)[1], " (where it was heading)" if carried else " (toward the last known position)"
+
     def _first_side(self, pose, angle: float) -> float:
-        """+1 (left first) or -1: never sweep first towards a wall the map shows within ``search_clearance_m``."""
-        self.why = ""
+        """+1 (left first) or -1; see the class docstring."""
+        bearing, why = self.expected_bearing(pose)
+        sign, self.why = 1.0, ""
+        if bearing is not None and abs(bearing) >= math.radians(self.SIDE_DEG):
+            sign, self.why = (1.0 if bearing > 0 else -1.0), why
         grid = self.get(MAP_GRID)
         if grid is None:
-            return 1.0
+            return sign
         reach = self.ctx.config.map.search_clearance_m
-        blocked = []
+        blocked = {}
         for side in (1.0, -1.0):
             h = pose[2] + side * angle
             end = (pose[0] + reach * math.cos(h), pose[1] + reach * math.sin(h))
-            blocked.append(grid.occupied_along(pose[:2], end))
-        if blocked[0] and not blocked[1]:
-            self.why = " (wall on the left)"
-            return -1.0
-        return 1.0
+            blocked[side] = grid.occupied_along(pose[:2], end)
+        if blocked[sign] and not blocked[-sign]:
+            self.why = f" (wall on the {'left' if sign > 0 else 'right'})"
+            return -sign
+        return sign
 
 
 class RecoveryAttempt(MissionBehaviour):
@@ -431,6 +475,10 @@ class AvoidObstacles(MissionBehaviour):
     """A filter on the chosen command, on what lies on the robot's path: the arc the command (vx, wz) drives, as
     wide as the robot plus ``side_margin_m`` a side. Obstacles beside the path do not count.
 
+    - Driving along a planned path (``ADJUST_MODES``), something on the path within the steering band, where an arc
+      within ``adjust_yaw_rps`` of the chosen one is clear as far as the robot needs to stop: drive that arc (stage
+      ``adjust``; the mode stays what was chosen). A pursuit aiming at a point on the path past a box beside the
+      robot bends its arc into the box's margin; the way itself is open.
     - Something on the path within ``danger_m`` of the robot's edge: the escalation of ``perception.avoidance``
       (stop, back off, turn to the other side) owns the command until it is over or the way is free again.
     - Within ``slow_m`` beyond that, when the chosen speed would reach the ``danger_m`` band within
@@ -441,6 +489,9 @@ class AvoidObstacles(MissionBehaviour):
 
     READS = (CMD_VELOCITY, FREE_SPACE, CLOCK, MODE, ROBOT_POSE, OBSTACLE_MEMORY)
     WRITES = (CMD_VELOCITY, MODE, AVOID_STAGE)
+    # the modes that drive along a planned path, where the arc is only the means: following, the arc keeps the
+    # camera on the target, and bending it at the chosen speed loses a fast walker (the steering band slows first)
+    ADJUST_MODES = ("going_to_last_known", "going_round")
 
     def __init__(self, name: str, ctx) -> None:
         super().__init__(name, ctx)
@@ -462,6 +513,18 @@ class AvoidObstacles(MissionBehaviour):
         half = free.robot_radius_m + self.ctx.config.avoid.side_margin_m
         remembered = path_distance(self._out_of_view(free), curvature, half)
         return min(free.path_distance(curvature, half, length_m), remembered if remembered <= length_m else math.inf)
+
+    def adjusted(self, free, vx: float, wz: float, length_m: float) -> float | None:
+        """The yaw rate nearest ``wz``, within ``adjust_yaw_rps`` of it and the follow yaw limit, whose arc at
+        ``vx`` is clear for ``length_m``; None when there is none."""
+        a, limit = self.ctx.config.avoid, self.ctx.config.follow.max_yaw_rate_rps
+        if a.adjust_yaw_rps <= 0.0:
+            return None
+        for step in np.linspace(a.adjust_yaw_rps / 4.0, a.adjust_yaw_rps, 4):
+            for alt in (wz - step, wz + step):
+                if abs(alt) <= limit and self.ahead(free, vx, alt, length_m) == math.inf:
+                    return float(alt)
+        return None
 
     def update(self) -> Status:
         status = self._filter()
@@ -511,24 +574,33 @@ class AvoidObstacles(MissionBehaviour):
         radius = free.robot_radius_m
         # the path is checked as far as the chosen speed needs to stop, and at least over the steering band
         need = radius + stopping_distance(vx, a.reaction_s, a.brake_decel_mps2, a.danger_m)
-        ahead = self.ahead(free, vx, wz, max(slow, need))
+        length = max(slow, need)
+        ahead = self.ahead(free, vx, wz, length)
+        # steer only for what the chosen speed reaches within steer_horizon_s: a robot creeping up to its standoff
+        # beside a box keeps facing its target (the speed cap below still holds it to what it can stop in)
+        steer = ahead <= slow and vx * a.steer_horizon_s >= ahead - stop
+        if (ahead <= stop or steer) and self.get(MODE) in self.ADJUST_MODES:
+            alt = self.adjusted(free, vx, wz, length)
+            if alt is not None:
+                self.set(CMD_VELOCITY, (vx, vy, alt))
+                self.set(AVOID_STAGE, ADJUST)
+                self.feedback_message = f"obstacle by the path: arc adjusted by {alt - wz:+.2f} rad/s"
+                return Status.SUCCESS
         safe = safe_speed(ahead - radius, a.reaction_s, a.brake_decel_mps2, a.danger_m)
         if ahead <= stop:
             left, right = free.nearest(0.05, 1.0), free.nearest(-1.0, -0.05)
             self.escalation.start(self.get(CLOCK, 0.0), 1.0 if left >= right else -1.0)
             return self._escalate()
-        # steer only for what the chosen speed reaches within steer_horizon_s: a robot creeping up to its standoff
-        # beside a box keeps facing its target (the speed cap below still holds it to what it can stop in)
-        if ahead <= slow and vx * a.steer_horizon_s >= ahead - stop:
+        if steer:
             best = free.best_heading(0.0, slow)
             turn = self.escalation.side if best is None else (1.0 if best >= 0 else -1.0)
             scale = max(0.2, min(1.0, (ahead - stop) / max(slow - stop, 1e-6)))
-            steer = 0.9 * turn if best is None else float(np.clip(2.0 * best, -1.0, 1.0))
-            self.set(CMD_VELOCITY, (min(vx * scale, safe), 0.0, steer))
+            yaw = 0.9 * turn if best is None else float(np.clip(2.0 * best, -1.0, 1.0))
+            self.set(CMD_VELOCITY, (min(vx * scale, safe), 0.0, yaw))
             self.set(MODE, "avoiding")
             self.set(AVOID_STAGE, STEER)
             self.feedback_message = f"obstacle {ahead - radius:.2f} m ahead: slowing, turning " \
-                                    f"{'left' if steer > 0 else 'right'}"
+                                    f"{'left' if yaw > 0 else 'right'}"
             return Status.SUCCESS
         if vx > safe:
             self.set(CMD_VELOCITY, (safe, vy, wz))

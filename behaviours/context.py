@@ -40,6 +40,7 @@ TARGET_DEPTH = "target/depth"  # DepthSample of the box this tick | None
 TARGET_ESTIMATE = "target/estimate"  # (mean xy, cov) from the target filter, None when too old
 TARGET_VELOCITY = "target/velocity"  # (mean vxy, cov) from the target filter, with the estimate (None without)
 TARGET_LAST_KNOWN = "target/last_known"  # (xy, t) of the last measured position
+TARGET_LAST_VELOCITY = "target/last_velocity"  # (mean vxy, cov) from the target filter at that measurement
 TARGET_RAY = "target/ray"  # world bearing Ray through the target's centre this tick | None
 FLEET_ESTIMATE = "fleet/estimate"  # perception.fleet_fusion.FleetEstimate | None
 FLEET_ASSIGNMENT = "fleet/assignment"  # {target: robot}

@@ -37,6 +37,7 @@ from behaviours.context import (
     TARGET_EVER_SEEN,
     TARGET_LAST_KNOWN,
     TARGET_LAST_SEEN_T,
+    TARGET_LAST_VELOCITY,
     TARGET_LOCKED,
     TARGET_RAY,
     TARGET_SOURCE,
@@ -512,7 +513,8 @@ class EstimateTarget(MissionBehaviour):
     world, then the constant-velocity target filter."""
 
     READS = (FRAME, TARGET_BOX, ROBOT_POSE, ROBOT_COV)
-    WRITES = (TARGET_WORLD, TARGET_ESTIMATE, TARGET_VELOCITY, TARGET_LAST_KNOWN, TARGET_DEPTH, TARGET_RAY)
+    WRITES = (TARGET_WORLD, TARGET_ESTIMATE, TARGET_VELOCITY, TARGET_LAST_KNOWN, TARGET_LAST_VELOCITY, TARGET_DEPTH,
+              TARGET_RAY)
 
     def update(self) -> Status:
         frame, box = self.get(FRAME), self.get(TARGET_BOX)
@@ -523,8 +525,9 @@ class EstimateTarget(MissionBehaviour):
                 m = self.ctx.ranging.measure(frame, box, self.ctx.camera, self.get(ROBOT_POSE), self.get(ROBOT_COV),
                                              self.ctx.target_radius_m)
                 world, sample, ray = m.world, m.depth, m.ray
-                if world is not None and tf.update(frame.t, world.xy, world.cov):
+                if world is not None and tf.update(frame.t, world.xy, world.cov, origin=self.get(ROBOT_POSE)[:2]):
                     self.set(TARGET_LAST_KNOWN, (np.array(world.xy, dtype=float), frame.t))
+                    self.set(TARGET_LAST_VELOCITY, tf.predict_velocity(frame.t))
         self.set(TARGET_WORLD, world)
         self.set(TARGET_DEPTH, sample)
         self.set(TARGET_RAY, ray)

@@ -19,7 +19,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-CLEAR, SLOW, STEER, STOP, BACK_OFF, OTHER_SIDE = "clear", "slow", "steer", "stop", "back_off", "other_side"
+CLEAR, SLOW, ADJUST, STEER, STOP, BACK_OFF, OTHER_SIDE = ("clear", "slow", "adjust", "steer", "stop", "back_off",
+                                                         "other_side")
 ESCALATION = (STOP, BACK_OFF, OTHER_SIDE)  # in order; each lasts its own time
 
 Command = tuple[float, float, float]

@@ -4,7 +4,14 @@ Measurements are world positions with covariance (:func:`perception.projection.p
 Each is gated on its squared Mahalanobis distance (chi-square 99 % for 2 dof). A gate alone can
 lock a track out for good once the target really is elsewhere (a missed turn, a wrong association
 that was later fixed), so rejected measurements that agree with each other are collected and,
-after ``reinit_after`` of them, the track restarts from them.
+after ``reinit_after`` of them, the track restarts from them. A rejected measurement that jumped toward the sensor
+(``origin``) on the target's line of sight, nearer than the last accepted one by more than ``occluder_margin_m``
+plus a walk at ``max_speed_mps`` since, ranges something between the sensor and the target: a box it walks
+behind fills the lower part of its box in the image, and the depth there is the box's. It joins no such run,
+and nor do the rejected measurements after it that hit the same place (``occluder_stay_m``), so an occluder
+that stays put cannot take the track over: the track coasts instead. A target that stops or turns back while
+the prediction runs on is nearer than the prediction, but not nearer than it could walk: its run restarts the
+track as before.
 """
 
 from __future__ import annotations
@@ -27,6 +34,9 @@ class TargetFilterConfig:
     initial_velocity_std_mps: float = 1.0  # a person walks at up to ~1.5 m/s
     reinit_after: int = 5  # consecutive, mutually consistent rejections before restarting
     max_speed_mps: float = 2.5  # how far two consecutive rejected measurements may be apart and still agree
+    occluder_margin_m: float = 0.3  # a rejected measurement this much nearer on the track's line of sight: occluded
+    occluder_offset_m: float = 0.4  # ... where the track lies within this of the measurement's line of sight
+    occluder_stay_m: float = 0.25  # later rejected measurements this near the first occluder hit: the same occluder
 
 
 @dataclass
@@ -36,6 +46,7 @@ class TargetFilterStats:
     rejected: int = 0
     initialised: int = 0  # first measurement, after reset or coasting too long
     reinitialised: int = 0  # restarts from a run of consistent rejected measurements
+    occluded: int = 0  # rejected measurements in front of the track (joined no run)
 
 
 class TargetFilter:
@@ -47,6 +58,8 @@ class TargetFilter:
         self.t: float | None = None  # time of the state
         self.last_update_t: float | None = None
         self._chain: list[tuple[float, np.ndarray, np.ndarray]] = []  # consecutive rejected (t, z, R)
+        self.last_z: tuple[float, np.ndarray] | None = None  # the last accepted measurement (t, z)
+        self._occluder: np.ndarray | None = None  # where the first measurement in front of the track hit
 
     # -- model -------------------------------------------------------------------------------------------------
     def _fq(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -63,6 +76,7 @@ class TargetFilter:
     def reset(self) -> None:
         self.t = None
         self.last_update_t = None
+        self.last_z = self._occluder = None
         self._chain.clear()
 
     def _init(self, t: float, z: np.ndarray, r: np.ndarray) -> None:
@@ -72,6 +86,7 @@ class TargetFilter:
         self.kf.P[:2, :2] = r
         self.kf.P[2, 2] = self.kf.P[3, 3] = v2
         self.t = self.last_update_t = float(t)
+        self.last_z, self._occluder = (float(t), z.copy()), None
         self._chain.clear()
 
     def _advance(self, t: float) -> None:
@@ -83,8 +98,9 @@ class TargetFilter:
             self.t = float(t)
 
     # -- interface ---------------------------------------------------------------------------------------------
-    def update(self, t: float, xy, cov) -> bool:
-        """Fuse a world position measured at ``t``; returns whether it was accepted into the track.
+    def update(self, t: float, xy, cov, origin=None) -> bool:
+        """Fuse a world position measured at ``t`` from a sensor at ``origin`` (world xy; None: unknown); returns
+        whether it was accepted into the track.
 
         Initialises on the first measurement, after :meth:`reset` and after coasting beyond
         ``max_coast_s``. A measurement older than the state is applied at the state's time (no negative step).
@@ -105,12 +121,18 @@ class TargetFilter:
         d2 = self.mahalanobis2(z, r)
         if d2 > self.config.gate_chi2:
             self.stats.rejected += 1
-            self._note_rejection(float(t), z, r)
+            if origin is not None and (self.in_front(z, origin, t) or self._on_occluder(z)):
+                if self._occluder is None:
+                    self._occluder = z.copy()
+                self.stats.occluded += 1
+            else:
+                self._note_rejection(float(t), z, r)
             return False
         self._chain.clear()
         self.kf.update(z.reshape(2, 1), R=r)
         self.kf.P = 0.5 * (self.kf.P + self.kf.P.T)
         self.last_update_t = max(float(t), self.last_update_t or float(t))
+        self.last_z, self._occluder = (float(t), z.copy()), None
         self.stats.accepted += 1
         return True
 
@@ -120,6 +142,31 @@ class TargetFilter:
         y = z - self.kf.x[:2, 0]
         s = self.kf.P[:2, :2] + np.asarray(cov, dtype=np.float64).reshape(2, 2)
         return float(y @ np.linalg.solve(s, y))
+
+    def in_front(self, xy, origin, t: float) -> bool:
+        """Whether ``xy``, measured at ``t``, lies between ``origin`` and the target: on the line of sight from
+        ``origin`` through it (the last accepted measurement within ``occluder_offset_m`` of that line), and nearer
+        than that measurement by more than ``occluder_margin_m`` plus a walk at ``max_speed_mps`` since."""
+        o = np.asarray(origin, dtype=np.float64).reshape(-1)[:2]
+        if not np.all(np.isfinite(o)) or self.last_z is None:
+            return False
+        ray = np.asarray(xy, dtype=np.float64).reshape(2) - o
+        near = float(np.hypot(ray[0], ray[1]))
+        if near < 1e-6:
+            return False
+        # judged against the last accepted measurement, not the prediction: a target that stopped or turned back
+        # while the prediction runs on is "in front" of the prediction too, but no nearer than it could walk
+        t_last, z_last = self.last_z
+        reach = self.config.occluder_margin_m + self.config.max_speed_mps * max(0.0, float(t) - t_last)
+        track = z_last - o
+        along = float(track @ ray) / near
+        offset = abs(float(ray[0] * track[1] - ray[1] * track[0])) / near
+        return along - near > reach and offset <= self.config.occluder_offset_m
+
+    def _on_occluder(self, z: np.ndarray) -> bool:
+        """Whether a rejected measurement hits where the first one in front of the track did: an occluder stays
+        put while the target behind it walks on, so it stays in front however long the target takes to re-emerge."""
+        return self._occluder is not None and float(np.hypot(*(z - self._occluder))) <= self.config.occluder_stay_m
 
     def _note_rejection(self, t: float, z: np.ndarray, r: np.ndarray) -> None:
         if self._chain:
@@ -139,6 +186,7 @@ class TargetFilter:
                 self._advance(tk)
                 self.kf.update(zk.reshape(2, 1), R=rk)
             self.last_update_t = chain[-1][0]
+            self.last_z = (chain[-1][0], chain[-1][1].copy())
             self.stats.reinitialised += 1
 
     def predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:

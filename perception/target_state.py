@@ -18,6 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 WAITING, TRACKING, REACQUIRING, COASTING, LOST = "waiting", "tracking", "reacquiring", "coasting", "lost"
 STATES = (WAITING, TRACKING, REACQUIRING, COASTING, LOST)
 UNSEEN_STATES = (COASTING, LOST)  # a box after one of these is a reacquisition
@@ -40,3 +42,20 @@ def unseen_state(ever_seen: bool, unseen_s: float, config: TargetStateConfig) ->
 def estimate_is_fresh(since_update_s: float, config: TargetStateConfig) -> bool:
     """Whether the filter's prediction still stands for the target (``since_update_s`` after its last update)."""
     return math.isfinite(since_update_s) and since_update_s <= config.coast_s
+
+
+def expected_position(last_xy, last_t: float, velocity, now: float, horizon_s: float,
+                      moving_mps: float = 0.1) -> np.ndarray:
+    """Where a target measured at ``last_xy`` at ``last_t`` should be at ``now``: carried on at its velocity
+    (``(mean, cov)`` from the target filter at that measurement, or None) for at most ``horizon_s``. A person
+    who walked out of view keeps walking, for a while. A velocity slower than ``moving_mps``, or within two of
+    its own standard deviations of zero, leaves the target where it was."""
+    xy = np.asarray(last_xy, dtype=np.float64)
+    if velocity is None or horizon_s <= 0.0:
+        return xy
+    v, cov = np.asarray(velocity[0], dtype=np.float64), np.asarray(velocity[1], dtype=np.float64)
+    speed = float(np.hypot(v[0], v[1]))
+    std = math.sqrt(max(0.0, float(np.trace(cov)) / 2.0))
+    if not math.isfinite(speed) or not math.isfinite(std) or speed < max(moving_mps, 2.0 * std):
+        return xy
+    return xy + v * min(horizon_s, max(0.0, float(now) - float(last_t)))

@@ -111,6 +111,61 @@ def test_scattered_outliers_do_not_reinitialise():
     assert np.hypot(*(kf.estimate()[0] - cv_truth(t))) < 0.15
 
 
+def test_an_occluder_in_front_of_the_track_never_takes_it_over():
+    """The box a person walks behind fills the lower part of their box: the depth there ranges the occluder, on
+    the target's line of sight and 1.5 m nearer, the same every tick. Seen from the sensor it is in front of the
+    track: rejected, and no run of them restarts the track there. Without the sensor's position it would."""
+    rng = np.random.default_rng(5)
+    sensor = np.array([-3.0, 0.0])
+    for origin, taken_over in ((sensor, False), (None, True)):
+        kf = TargetFilter()
+        feed(kf, np.arange(0, 5, DT), cv_truth, rng)
+        t = kf.t
+        target = kf.predict(t + DT)[0]
+        occluder = sensor + (target - sensor) * (1.0 - 1.5 / float(np.hypot(*(target - sensor))))
+        for _ in range(3 * kf.config.reinit_after):
+            t += DT
+            assert not kf.update(t, occluder + 0.01 * rng.standard_normal(2), R, origin=origin) or taken_over
+        assert (kf.stats.reinitialised == 1) == taken_over
+        assert kf.stats.occluded == (0 if taken_over else 3 * kf.config.reinit_after)
+        if not taken_over:  # the person steps out from behind it (1 s on): the track takes them straight back
+            assert kf.update(t + DT, cv_truth(t + DT), R, origin=sensor)
+
+
+def test_a_target_that_stops_or_turns_back_is_no_occluder():
+    """The end of an out-and-back walk: the person stops, then walks back toward the sensor, while the prediction
+    runs on. Their measurements are nearer than the prediction, on its line of sight, but no nearer than the
+    last accepted one plus a walk since: no occluder; the run of them restarts the track as before."""
+    rng = np.random.default_rng(7)
+    kf = TargetFilter()
+    sensor, sigma = np.array([-3.0, 0.0]), 0.02
+    feed(kf, np.arange(0, 5, DT), lambda t: cv_truth(t, v=(1.2, 0.0)), rng, sigma=sigma)  # walking away
+    t_end = kf.t
+    stop = cv_truth(t_end, v=(1.2, 0.0))
+    ok = []
+    for k in range(1, 30):
+        t = t_end + k * DT
+        toward = (sensor - stop) / float(np.hypot(*(sensor - stop)))
+        z = stop + toward * max(0.0, (k - 8) * DT * 1.2)  # stands 0.5 s, then walks back at 1.2 m/s
+        ok.append(kf.update(t, z + sigma * rng.standard_normal(2), np.eye(2) * sigma ** 2, origin=sensor))
+    assert kf.stats.occluded == 0 and kf.stats.reinitialised >= 1 and all(ok[-10:])  # stopping, turning back
+
+
+def test_in_front_needs_a_jump_nearer_on_the_line_of_sight() -> None:
+    kf = TargetFilter()
+    feed(kf, np.arange(0, 5, DT), cv_truth, np.random.default_rng(6))
+    t, z = kf.last_z
+    sensor = np.array([-3.0, 0.0])
+    toward = (z - sensor) / float(np.hypot(*(z - sensor)))
+    side = np.array([-toward[1], toward[0]])
+    assert kf.in_front(z - 1.0 * toward, sensor, t + DT)
+    assert not kf.in_front(z - 0.3 * toward, sensor, t + DT)  # within the margin plus a walk in one tick
+    assert not kf.in_front(z - 1.0 * toward, sensor, t + 0.5)  # half a second on, 1 m nearer: it could walk that
+    assert not kf.in_front(z + 1.0 * toward, sensor, t + DT)  # behind it
+    assert not kf.in_front(z - 1.0 * toward + 1.0 * side, sensor, t + DT)  # nearer, but off its line of sight
+    assert not kf.in_front(z - 1.0 * toward, [math.nan, 0.0], t + DT)
+
+
 def test_initialise_reset_and_coast_limit():
     kf = TargetFilter(TargetFilterConfig(max_coast_s=1.0))
     assert kf.estimate() is None and kf.velocity is None

@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from app.config import ConfigError, MissionConfig, mission_config
 from perception.target_state import (
@@ -16,6 +19,7 @@ from perception.target_state import (
     WAITING,
     TargetStateConfig,
     estimate_is_fresh,
+    expected_position,
     unseen_state,
 )
 
@@ -127,3 +131,43 @@ def test_recovery_attempts_must_be_an_integer() -> None:
     found = problems({"recovery": {"attempts": 1.5}})
     assert len(found) == 1 and found[0].startswith("recovery.attempts: expected"), found
     assert mission_config({"recovery": {"attempts": 3}}).recovery.attempts == 3
+
+
+# ------------------------------------------------------------------------------------------------ expected_position
+SURE = ((0.5, -0.25), 1e-4 * np.eye(2))  # walking at 0.56 m/s, known to 1 cm/s
+
+
+def test_a_walking_target_is_carried_on_at_its_velocity_up_to_the_horizon() -> None:
+    last = (2.0, 1.0)
+    assert expected_position(last, 10.0, SURE, 10.0, 3.0) == pytest.approx(last)
+    assert expected_position(last, 10.0, SURE, 12.0, 3.0) == pytest.approx((3.0, 0.5))
+    assert expected_position(last, 10.0, SURE, 20.0, 3.0) == pytest.approx((3.5, 0.25))  # 3 s at most
+    assert expected_position(last, 10.0, SURE, 9.0, 3.0) == pytest.approx(last)  # a clock behind: no step back
+
+
+@pytest.mark.parametrize("velocity", [
+    None,
+    ((0.05, 0.0), 1e-6 * np.eye(2)),  # slower than moving_mps: standing
+    ((0.3, 0.0), 0.04 * np.eye(2)),  # 0.3 m/s, +-0.2 m/s: not told from standing (within two sigma)
+    ((math.nan, 0.0), 1e-4 * np.eye(2)),
+    ((0.5, 0.0), np.diag([math.inf, math.inf])),
+])
+def test_a_standing_or_unsure_target_stays_where_it_was(velocity) -> None:
+    assert expected_position((2.0, 1.0), 0.0, velocity, 2.0, 3.0) == pytest.approx((2.0, 1.0))
+
+
+def test_a_zero_horizon_is_the_last_known_position() -> None:
+    assert expected_position((2.0, 1.0), 0.0, SURE, 2.0, 0.0) == pytest.approx((2.0, 1.0))
+
+
+@given(st.floats(-5, 5), st.floats(-5, 5), st.floats(0, 20), st.floats(0.1, 10))
+def test_the_carried_distance_is_the_speed_times_the_time_capped_at_the_horizon(vx, vy, dt, horizon) -> None:
+    speed = math.hypot(vx, vy)
+    got = expected_position((0.0, 0.0), 0.0, ((vx, vy), 1e-6 * np.eye(2)), dt, horizon)
+    moved = float(np.hypot(*got))
+    if speed < 0.1:
+        assert moved == 0.0
+    else:
+        assert moved == pytest.approx(speed * min(dt, horizon), rel=1e-9, abs=1e-12)
+        if moved > 1e-9:  # along the velocity
+            assert float(np.dot(got, (vx, vy))) == pytest.approx(moved * speed, rel=1e-9)

@@ -11,13 +11,15 @@ z-depth D stands D + 0.05 m ahead of the centre. With the defaults (robot radius
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import py_trees
 import pytest
 
 from behaviours.act import AvoidObstacles
 from behaviours.context import AVOID_STAGE, CLOCK, CMD_VELOCITY, FREE_SPACE, MODE, OBSTACLE_MEMORY, ROBOT_POSE
-from perception.avoidance import BACK_OFF, CLEAR, OTHER_SIDE, STEER, STOP
+from perception.avoidance import ADJUST, BACK_OFF, CLEAR, OTHER_SIDE, STEER, STOP
 from perception.obstacles import FreeSpace, ObstacleMemory, free_space_from_depth
 from tests.behaviours.conftest import Board, tick
 
@@ -263,11 +265,48 @@ def test_remembered_obstacles_out_of_view_also_block(make_ctx, pose) -> None:
     assert node.escalation.active and node.escalation.side == 1.0  # nothing in view on either side: left
 
 
+BESIDE = [(0.25, 0.26), (0.27, 0.27), (0.24, 0.25)]  # a box 46 degrees left, 0.17 m from the robot's edge
+
+
 def test_remembered_obstacles_beside_the_view_block_too(make_ctx) -> None:
+    ctx = make_ctx({"avoid": {"adjust_yaw_rps": 0.0}})  # no arc adjustment: the box in the margin stops the robot
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, OPEN), t=T0)
+    board[OBSTACLE_MEMORY] = remember(ctx, BESIDE)
+    assert filtered(node, board)[1:] == ((0.0, 0.0, 0.0), "avoiding", STOP)
+
+
+@pytest.mark.parametrize("cmd", [CHOSEN, (0.4, 0.0, 0.2)])
+def test_a_box_in_the_margin_beside_the_path_bends_the_arc_away_and_keeps_the_mode(make_ctx, cmd) -> None:
+    """Straight on, or turning toward it, the robot's margin brushes the box; a little less to the left is clear:
+    that arc is driven at the chosen speed, the mode stays, and nothing escalates."""
     ctx = make_ctx()
     node = AvoidObstacles("AvoidObstacles", ctx)
     board = board_for(ctx, free_space(ctx, OPEN), t=T0)
-    board[OBSTACLE_MEMORY] = remember(ctx, [(0.25, 0.26), (0.27, 0.27), (0.24, 0.25)])  # at 46 degrees
+    board[OBSTACLE_MEMORY] = remember(ctx, BESIDE)
+    status, (vx, vy, wz), mode, stage = filtered(node, board, cmd=cmd, mode="going_to_last_known")
+    assert (status, mode, stage, vx, vy) == (Status.SUCCESS, "going_to_last_known", ADJUST, cmd[0], 0.0)
+    assert cmd[2] - ctx.config.avoid.adjust_yaw_rps <= wz < cmd[2]  # away from the box, by no more than allowed
+    assert node.ahead(board[FREE_SPACE], vx, wz, SLOW_AT) == math.inf  # the arc driven is clear
+    assert not node.escalation.active and node.feedback_message.startswith("obstacle by the path: arc adjusted")
+
+
+def test_following_a_target_the_arc_is_not_adjusted(make_ctx) -> None:
+    """Following, the arc keeps the camera on the target: a box in the margin is left to the steering band and
+    the escalation, as before, not driven past at the chosen speed."""
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, OPEN), t=T0)
+    board[OBSTACLE_MEMORY] = remember(ctx, BESIDE)
+    assert filtered(node, board, mode="tracking")[1:] == ((0.0, 0.0, 0.0), "avoiding", STOP)
+
+
+def test_a_box_straight_ahead_is_not_steered_past_by_a_small_adjustment(make_ctx) -> None:
+    """No arc within adjust_yaw_rps clears a box on the robot's line: the escalation stops it as before."""
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, OPEN), t=T0)
+    board[OBSTACLE_MEMORY] = remember(ctx, [(0.35, 0.0), (0.37, 0.06), (0.35, -0.06)])
     assert filtered(node, board)[1:] == ((0.0, 0.0, 0.0), "avoiding", STOP)
 
 

@@ -27,6 +27,7 @@ from behaviours.context import (
     TARGET_ESTIMATE,
     TARGET_EVER_SEEN,
     TARGET_LAST_KNOWN,
+    TARGET_LAST_VELOCITY,
     TARGET_STATUS,
 )
 from behaviours.tree import build_mission_tree, build_recover
@@ -162,6 +163,49 @@ def test_a_free_last_known_position_is_the_goal(make_ctx) -> None:
     assert node.feedback_message == "2.00 m to the last known position"
 
 
+WALKING = (np.array([0.5, 0.0]), 1e-4 * np.eye(2))  # 0.5 m/s along +x, known to 1 cm/s
+
+
+def test_go_to_last_known_drives_to_where_a_walking_target_should_be_by_now(make_ctx) -> None:
+    ctx = make_ctx({"recovery": {"plan": False}})
+    node = GoToLastKnown("GoToLastKnown", ctx)
+    board = lost_board(ctx, last_known=(3.0, 0.0), pose=(0.0, -2.0, 0.0))
+    board[TARGET_LAST_VELOCITY] = WALKING
+    for t, goal in ((1.0, (3.5, 0.0)), (2.0, (4.0, 0.0)), (10.0, (4.5, 0.0))):  # carried on for predict_s (3 s)
+        at(board, t)
+        node.t0 = t  # the stage's own time-out is not what this test is about
+        assert tick(node) == Status.RUNNING
+        rng, bearing = body_frame(board[ROBOT_POSE], goal)
+        f = ctx.config.follow
+        assert board[CMD_VELOCITY][2] == pytest.approx(float(np.clip(f.k_yaw * bearing, -f.max_yaw_rate_rps,
+                                                                     f.max_yaw_rate_rps)))
+        assert node.feedback_message == f"{rng:.2f} m to where it was heading"
+
+
+def test_a_standing_target_or_no_prediction_keeps_the_last_known_position(make_ctx) -> None:
+    for settings, velocity in (({}, (np.array([0.02, 0.0]), 1e-4 * np.eye(2))),
+                               ({"recovery": {"predict_s": 0.0}}, WALKING)):
+        ctx = make_ctx(settings)
+        node = GoToLastKnown("GoToLastKnown", ctx)
+        board = lost_board(ctx, last_known=(3.0, 0.0))
+        board[TARGET_LAST_VELOCITY] = velocity
+        board[MAP_GRID] = None
+        at(board, 2.0)
+        assert tick(node) == Status.RUNNING and node.feedback_message == "3.00 m to the last known position"
+
+
+def test_the_prediction_stops_short_of_a_wall_on_the_map(make_ctx) -> None:
+    ctx = make_ctx({"recovery": {"plan": False}})
+    node = GoToLastKnown("GoToLastKnown", ctx)
+    board = lost_board(ctx, last_known=(3.0, 0.0), pose=(0.0, 0.0, 0.0))
+    board[TARGET_LAST_VELOCITY] = WALKING
+    board[MAP_GRID] = occupy(free_grid(), 3.8, -2.0, 4.2, 2.0)  # a wall across its way, 0.8 m on
+    at(board, 3.0)  # carried on 1.5 m: through the wall
+    assert tick(node) == Status.RUNNING
+    rng = float(node.feedback_message.split(" m ")[0])
+    assert 3.4 <= rng <= 3.65 and node.feedback_message.endswith("where it was heading")  # 0.25 m before it
+
+
 # ------------------------------------------------------------------------------------------------ Search
 def sweep(board: Board, node, dt: float = 0.05, t0: float = 0.0, limit: int = 2000):
     """Tick and turn by the commanded yaw rate until the search ends: [(t, wz, turned so far)], status."""
@@ -249,6 +293,36 @@ def test_search_turns_left_first_unless_only_the_left_is_walled(make_ctx, walls)
     assert tick_at(board, node, 0.0) == Status.RUNNING
     assert board[CMD_VELOCITY] == (0.0, 0.0, ctx.config.recovery.search_yaw_rate_rps)
     assert node.feedback_message == "left"
+
+
+@pytest.mark.parametrize("last, velocity, first, why", [
+    ((3.0, 0.0), (np.array([0.0, -0.6]), 1e-4 * np.eye(2)), -1.0, " (where it was heading)"),  # walked off right
+    ((3.0, 0.0), (np.array([0.0, 0.6]), 1e-4 * np.eye(2)), 1.0, " (where it was heading)"),
+    ((2.0, -2.0), None, -1.0, " (toward the last known position)"),
+    ((2.0, 2.0), None, 1.0, " (toward the last known position)"),
+    ((3.0, 0.05), None, 1.0, ""),  # straight ahead: left, as without
+])
+def test_search_turns_first_to_the_side_where_the_target_should_be(make_ctx, last, velocity, first, why) -> None:
+    ctx = make_ctx()
+    node = Search("Search", ctx)
+    board = lost_board(ctx, last_known=last)
+    board[TARGET_LAST_VELOCITY] = velocity
+    board[MAP_GRID] = None
+    assert tick_at(board, node, 2.0) == Status.RUNNING
+    assert board[CMD_VELOCITY] == (0.0, 0.0, first * ctx.config.recovery.search_yaw_rate_rps)
+    assert node.feedback_message == ("left" if first > 0 else "right") + why
+    samples, status, _ = sweep(board, node, t0=2.05)
+    assert status == Status.FAILURE and signs(samples) == [first, -first, first]
+
+
+def test_a_wall_on_the_side_where_the_target_should_be_turns_the_search_the_other_way_first(make_ctx) -> None:
+    ctx = make_ctx()
+    node = Search("Search", ctx)
+    board = lost_board(ctx, last_known=(3.0, 0.0))
+    board[TARGET_LAST_VELOCITY] = (np.array([0.0, -0.6]), 1e-4 * np.eye(2))
+    board[MAP_GRID] = occupy(free_grid(), 0.4, -1.0, 0.7, -0.4)  # the right sweep would face it
+    assert tick_at(board, node, 2.0) == Status.RUNNING
+    assert board[CMD_VELOCITY][2] > 0 and node.feedback_message == "left (wall on the right)"
 
 
 def test_search_fails_when_its_time_is_up(make_ctx) -> None:
