@@ -487,7 +487,7 @@ class AvoidObstacles(MissionBehaviour):
       ``brake_decel_mps2`` (stage ``slow``; the chosen mode stays: it is still following, only slower).
     """
 
-    READS = (CMD_VELOCITY, FREE_SPACE, CLOCK, MODE, ROBOT_POSE, OBSTACLE_MEMORY)
+    READS = (CMD_VELOCITY, FREE_SPACE, CLOCK, MODE, ROBOT_POSE, OBSTACLE_MEMORY, MAP_GRID)
     WRITES = (CMD_VELOCITY, MODE, AVOID_STAGE)
     # the modes that drive along a planned path, where the arc is only the means: following, the arc keeps the
     # camera on the target, and bending it at the chosen speed loses a fast walker (the steering band slows first)
@@ -528,12 +528,55 @@ class AvoidObstacles(MissionBehaviour):
 
     def update(self) -> Status:
         status = self._filter()
+        self._check_behind()
         vx, vy, wz = self.get(CMD_VELOCITY, STOP)
         free = self.get(FREE_SPACE)
         if abs(vy) > 0.02 and free is not None and not self._side_clear(free, vy):
             self.set(CMD_VELOCITY, (vx, 0.0, wz))
             self.feedback_message = "no room to step aside"
         return status
+
+    def behind(self, vx: float, wz: float, length_m: float) -> float:
+        """Backing along the arc of (vx < 0, wz): how far the nearest obstacle the memory or the map holds is along
+        it (the camera does not see behind; they do), inf beyond ``length_m``."""
+        pose = self.get(ROBOT_POSE)
+        if pose is None:
+            return math.inf
+        parts = []
+        memory = self.get(OBSTACLE_MEMORY)
+        if memory is not None and len(memory):
+            parts.append(memory.points_body(pose))
+        grid = self.get(MAP_GRID)
+        if grid is not None:
+            world = grid.occupied_within(pose[:2], length_m + self.ctx.obstacle_config.robot_radius_m + 0.5)
+            c, s = math.cos(pose[2]), math.sin(pose[2])
+            d = world - np.asarray(pose[:2], dtype=np.float64)
+            parts.append(np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1))
+        pts = np.concatenate(parts) if parts else np.zeros((0, 2))
+        if len(pts) == 0:
+            return math.inf
+        half = self.ctx.obstacle_config.robot_radius_m + self.ctx.config.avoid.side_margin_m
+        # mirrored front to back, the backward arc is a forward one of the same wz / vx
+        d = path_distance(pts * np.array([-1.0, 1.0]), wz / vx, half)
+        return d if d <= length_m else math.inf
+
+    def _check_behind(self) -> None:
+        """Whatever backs the robot (Follow backing from a target walking at it, the escalation's back-off) backs
+        no faster than it can stop before what lies behind, with ``danger_m`` to spare."""
+        a = self.ctx.config.avoid
+        vx, vy, wz = self.get(CMD_VELOCITY, STOP)
+        if vx >= -0.02:
+            return
+        radius = self.ctx.obstacle_config.robot_radius_m
+        need = radius + stopping_distance(-vx, a.reaction_s, a.brake_decel_mps2, a.danger_m)
+        room = self.behind(vx, wz, max(need, radius + a.danger_m + a.slow_m))
+        safe = safe_speed(room - radius, a.reaction_s, a.brake_decel_mps2, a.danger_m)
+        if -vx <= safe:
+            return
+        self.set(CMD_VELOCITY, (-safe if safe > 0.02 else 0.0, vy, wz))
+        if self.get(AVOID_STAGE) in (None, CLEAR):
+            self.set(AVOID_STAGE, SLOW)
+        self.feedback_message = f"obstacle {room - radius:.2f} m behind: backing at {safe:.2f} m/s"
 
     def _side_clear(self, free, vy: float) -> bool:
         """Room for a sideways step (``give_way``): no obstacle, in view or remembered, beside the robot within

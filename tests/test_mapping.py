@@ -38,6 +38,7 @@ from perception.mapping.grid import logit
 from perception.mapping.io import read_occupancy, read_temperature, write_occupancy, write_temperature
 from sim_fixtures.builder import box, build_scenario, cylinder, human, tracker
 from sim_fixtures.truth_map import rasterise_truth
+from tests.grids import free_grid, occupy
 
 CFG = GridConfig(resolution_m=0.05, size_m=(10.0, 8.0), origin_m=(-1.025, -1.025))
 
@@ -429,3 +430,14 @@ def test_mapper_takes_the_callers_pose_when_it_localises_itself() -> None:
     assert np.allclose(pose, b.truth.robot_pose) and m.path[-1][1:] == tuple(b.truth.robot_pose)
     assert m.localiser.stats.predictions == 0  # its own filter was not used
     assert (m.grid.classes() == OCCUPIED).sum() > 100
+
+
+def test_occupied_within_lists_the_occupied_cells_in_the_disc() -> None:
+    grid = occupy(free_grid(), 1.0, -0.2, 1.2, 0.2)  # a box 1-1.2 m ahead of the origin
+    near = grid.occupied_within((0.0, 0.0), 1.15)
+    assert len(near) > 0 and np.all(np.hypot(near[:, 0], near[:, 1]) <= 1.15)
+    assert np.all((near[:, 0] >= 1.0) & (near[:, 0] <= 1.2))
+    everything = grid.occupied_within((0.0, 0.0), 3.0)
+    assert len(everything) == int(np.count_nonzero(grid.log_odds > grid.l_occ_thresh))
+    assert grid.occupied_within((-3.0, 0.0), 1.0).shape == (0, 2)
+    assert grid.occupied_within((50.0, 50.0), 1.0).shape == (0, 2)  # off the map

@@ -221,6 +221,19 @@ class OccupancyGrid:
         centres = self.cell_centre(np.stack([xx + c0, yy + r0], axis=1))
         return bool(np.any(np.hypot(*(centres - xy).T) <= radius_m))
 
+    def occupied_within(self, xy, radius_m: float) -> np.ndarray:
+        """World centres (N, 2) of the occupied cells within ``radius_m`` of world point ``xy``."""
+        xy = np.asarray(xy, dtype=np.float64)
+        win = self._window(xy, radius_m)
+        if win is None:
+            return np.zeros((0, 2))
+        r0, r1, c0, c1 = win
+        yy, xx = np.nonzero(self.log_odds[r0:r1, c0:c1] > self.l_occ_thresh)
+        if len(yy) == 0:
+            return np.zeros((0, 2))
+        centres = self.cell_centre(np.stack([xx + c0, yy + r0], axis=1))
+        return centres[np.hypot(*(centres - xy).T) <= radius_m]
+
     def occupied_along(self, a, b) -> bool:
         """Whether the straight segment from world point ``a`` to ``b`` crosses an occupied cell (line of sight)."""
         return self.first_occupied_along(a, b) is not None

@@ -18,10 +18,20 @@ import py_trees
 import pytest
 
 from behaviours.act import AvoidObstacles
-from behaviours.context import AVOID_STAGE, CLOCK, CMD_VELOCITY, FREE_SPACE, MODE, OBSTACLE_MEMORY, ROBOT_POSE
-from perception.avoidance import ADJUST, BACK_OFF, CLEAR, OTHER_SIDE, STEER, STOP
+from behaviours.context import (
+    AVOID_STAGE,
+    CLOCK,
+    CMD_VELOCITY,
+    FREE_SPACE,
+    MAP_GRID,
+    MODE,
+    OBSTACLE_MEMORY,
+    ROBOT_POSE,
+)
+from perception.avoidance import ADJUST, BACK_OFF, CLEAR, OTHER_SIDE, SLOW, STEER, STOP, safe_speed
 from perception.obstacles import FreeSpace, ObstacleMemory, free_space_from_depth
 from tests.behaviours.conftest import Board, tick
+from tests.grids import free_grid, occupy
 
 Status = py_trees.common.Status
 CHOSEN = (0.4, 0.0, 0.0)  # what Decide chose this tick (driving straight forward)
@@ -399,3 +409,60 @@ def test_a_sideways_step_is_kept_only_with_room_beside_the_robot(make_ctx) -> No
     assert node.feedback_message == "no room to step aside"
     step_right = (0.0, -0.4, 0.0)
     assert filtered(node, board, cmd=step_right, mode="giving_way")[1] == step_right, "the other side is free"
+
+
+# ------------------------------------------------------------------------------------------------ backing
+BACKING = (-0.4, 0.0, 0.0)  # Follow backing away from a target walking at the robot
+
+
+def test_backing_is_left_alone_with_nothing_behind(make_ctx) -> None:
+    ctx = make_ctx()
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    board = board_for(ctx, free_space(ctx, OPEN), t=T0)
+    board[OBSTACLE_MEMORY] = remember(ctx, [(0.8, 0.0), (0.82, 0.05)])  # ahead: no matter backing
+    board[MAP_GRID] = free_grid()
+    assert filtered(node, board, cmd=BACKING, mode="tracking") == (Status.SUCCESS, BACKING, "tracking", CLEAR)
+
+
+@pytest.mark.parametrize("where", ["memory", "map"])
+def test_backing_stops_before_what_the_memory_or_the_map_holds_behind(make_ctx, where) -> None:
+    """The camera does not see behind: a box 0.15 m behind the robot's edge (within danger_m), remembered or on the
+    map, stops it backing (the mode stays: it is still following); 0.35 m behind, it backs no faster than it can
+    stop in the room it has."""
+    ctx = make_ctx()
+    a = ctx.config.avoid
+    radius = ctx.obstacle_config.robot_radius_m
+    for gap, expect_stop in ((0.15, True), (0.35, False)):
+        node = AvoidObstacles("AvoidObstacles", ctx)
+        board = board_for(ctx, free_space(ctx, OPEN), t=T0)
+        x = -(radius + gap)
+        if where == "memory":
+            board[OBSTACLE_MEMORY] = remember(ctx, [(x, -0.05), (x, 0.0), (x, 0.05)])
+        else:
+            board[MAP_GRID] = occupy(free_grid(), x - 0.1, -0.3, x, 0.3)
+        status, (vx, vy, wz), mode, stage = filtered(node, board, cmd=BACKING, mode="tracking")
+        assert (status, mode, stage, vy, wz) == (Status.SUCCESS, "tracking", SLOW, 0.0, 0.0)
+        room = node.behind(BACKING[0], 0.0, 5.0) - radius
+        assert room == pytest.approx(gap, abs=0.11)
+        if expect_stop:
+            assert vx == 0.0
+        else:
+            assert -BACKING[0] > -vx > 0.02
+            assert -vx == pytest.approx(safe_speed(room, a.reaction_s, a.brake_decel_mps2, a.danger_m))
+        assert node.feedback_message.startswith(f"obstacle {room:.2f} m behind")
+
+
+def test_the_escalation_backs_off_no_further_than_the_room_behind(make_ctx) -> None:
+    ctx = make_ctx(AVOID)
+    node = AvoidObstacles("AvoidObstacles", ctx)
+    radius = ctx.obstacle_config.robot_radius_m
+    board = board_for(ctx, free_space(ctx, 0.3), t=T0)  # a wall 0.3 m ahead: stop, then back off
+    board[OBSTACLE_MEMORY] = remember(ctx, [(-(radius + 0.15), -0.05), (-(radius + 0.15), 0.05)], t=T0)
+    t = T0
+    stages = []
+    while t < T0 + 1.5:
+        _, cmd, _, stage = filtered(node, board, t=t)
+        stages.append(stage)
+        assert cmd[0] >= 0.0  # never backs toward the box within danger_m behind
+        t += DT
+    assert BACK_OFF in stages
