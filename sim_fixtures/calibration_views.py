@@ -239,8 +239,25 @@ def random_heat(rng: np.random.Generator, board: Board, cooling: float) -> Board
     )
 
 
-def board_temperature(board: Board, heat: BoardHeat) -> tuple[np.ndarray, tuple[float, float]]:
-    """Temperature map of the plate (float32, one texel per mm) and the board-frame position of texel (0, 0)."""
+def tape_offsets(board: Board, sd_m: float, seed: int) -> np.ndarray | None:
+    """Per square (squares_y, squares_x, 2), how far a hand-laid tape square sits off its place (metres, drawn
+    from N(0, ``sd_m``) per axis, its own generator ``[seed, 77]``); None for ``sd_m`` 0 (a printed board). The
+    TMF paper's board is "square-shaped aluminum-based tape" on paper: each square is cut and laid by hand."""
+    if sd_m <= 0:
+        return None
+    return np.random.default_rng([int(seed), 77]).normal(0.0, sd_m, (board.squares_y, board.squares_x, 2))
+
+
+def _coverage(lo: float, hi: float, n: int, origin: float) -> np.ndarray:
+    """How much of each texel (n, one per mm from ``origin``) lies in [lo, hi): antialiased edges."""
+    edges = origin + np.arange(n + 1) / TEXELS_PER_M
+    return np.clip(np.minimum(edges[1:], hi) - np.maximum(edges[:-1], lo), 0.0, None) * TEXELS_PER_M
+
+
+def board_temperature(board: Board, heat: BoardHeat, tape: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, tuple[float, float]]:
+    """Temperature map of the plate (float32, one texel per mm) and the board-frame position of texel (0, 0);
+    ``tape``: each dark square moved by its offset (:func:`tape_offsets`), painted with antialiased edges."""
     px0, py0, px1, py1 = board.plate_extent()
     w = int(round((px1 - px0) * TEXELS_PER_M))
     h = int(round((py1 - py0) * TEXELS_PER_M))
@@ -253,6 +270,18 @@ def board_temperature(board: Board, heat: BoardHeat) -> tuple[np.ndarray, tuple[
     in_x = (xs >= sx0) & (xs < sx1)
     in_y = (ys >= sy0) & (ys < sy1)
     dark = board.is_dark_square(i[None, :], j[:, None]) & in_x[None, :] & in_y[:, None]
+    if tape is not None:
+        cover = np.zeros((h, w), np.float32)
+        for jj in range(board.squares_y):
+            for ii in range(board.squares_x):
+                if not board.is_dark_square(ii, jj):
+                    continue
+                dx, dy = tape[jj, ii]
+                x_lo, y_lo = sx0 + ii * s + dx, sy0 + jj * s + dy
+                cx_ = _coverage(x_lo, x_lo + s, w, px0)
+                cy_ = _coverage(y_lo, y_lo + s, h, py0)
+                cover = np.maximum(cover, np.outer(cy_, cx_).astype(np.float32))
+        dark = cover
     temp = np.full((h, w), heat.white_c, np.float32) + np.float32(heat.contrast_c) * dark.astype(np.float32)
     sigma_tx = heat.diffusion_m * TEXELS_PER_M
     temp = cv2.GaussianBlur(temp, (0, 0), sigma_tx, borderType=cv2.BORDER_REPLICATE)
@@ -325,14 +354,15 @@ def _board_window(cam: CameraTruth, board: Board, R: np.ndarray, t: np.ndarray) 
 
 
 def render_view(cam: CameraTruth, board: Board, R: np.ndarray, t: np.ndarray, heat: BoardHeat,
-                rng: np.random.Generator, look: SensorLook = SensorLook()) -> np.ndarray:
+                rng: np.random.Generator, look: SensorLook = SensorLook(), tape: np.ndarray | None = None
+                ) -> np.ndarray:
     """Grey uint8 thermal image of the heated board at pose ``R, t`` (board frame to camera frame)."""
     bg = _background(cam, heat, rng)
     t_img = bg.copy()
     r0, r1, c0, c1 = _board_window(cam, board, R, t)
     if r1 > r0 and c1 > c0:
         rays = _pixel_rays(cam)[:, r0:r1, c0:c1]
-        temp, (px0, py0) = board_temperature(board, heat)
+        temp, (px0, py0) = board_temperature(board, heat, tape)
         n = R[:, 2].astype(np.float32)
         den = rays @ n
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -487,16 +517,18 @@ def _bar(n: int, desc: str, progress: bool) -> tqdm:
 
 
 def _render_all(cam: CameraTruth, board: Board, poses: list[tuple[np.ndarray, np.ndarray]], heats: list[BoardHeat],
-                rng: np.random.Generator, bar: tqdm) -> list[np.ndarray]:
+                rng: np.random.Generator, bar: tqdm, look: SensorLook = SensorLook(),
+                tape: np.ndarray | None = None) -> list[np.ndarray]:
     out = []
     for (R, t), h in zip(poses, heats, strict=True):
-        out.append(render_view(cam, board, R, t, h, rng))
+        out.append(render_view(cam, board, R, t, h, rng, look, tape))
         bar.update(1)
     return out
 
 
 def intrinsic_views(n: int, seed: int, cam: CameraTruth | None = None, board: Board = THESIS_BOARD,
-                    poses: PoseRange | None = None, progress: bool = False) -> ViewSet:
+                    poses: PoseRange | None = None, progress: bool = False, look: SensorLook = SensorLook()
+                    ) -> ViewSet:
     cam = cam or flir_a325()
     rng = np.random.default_rng(seed)
     pr = poses or PoseRange(distance_m=(1.3, 2.6))
@@ -504,13 +536,16 @@ def intrinsic_views(n: int, seed: int, cam: CameraTruth | None = None, board: Bo
                       lambda R, t: _visible(cam, board, R, t, pr))
     heats = _heat_sequence(n, rng, board)
     with _bar(n, "render views", progress) as bar:
-        images = _render_all(cam, board, ps, heats, rng, bar)
+        images = _render_all(cam, board, ps, heats, rng, bar, look)
     return ViewSet("intrinsics", [f"view_{k:03d}.png" for k in range(n)], images, {cam.name: cam}, ps, board=board)
 
 
 def stereo_views(n: int, seed: int, rig: StereoTruth | None = None, board: Board = THESIS_BOARD,
-                 poses: PoseRange | None = None, progress: bool = False) -> ViewSet:
+                 poses: PoseRange | None = None, progress: bool = False, look: SensorLook = SensorLook(),
+                 tape_sd_m: float = 0.0) -> ViewSet:
+    """``look``: the cameras' blur and noise; ``tape_sd_m``: hand-laid squares (:func:`tape_offsets`)."""
     rig = rig or thermal_stereo_pair()
+    tape = tape_offsets(board, tape_sd_m, seed)
     rng = np.random.default_rng(seed)
     pr = poses or PoseRange(distance_m=(1.0, 2.2), tilt_deg=35.0)
 
@@ -520,22 +555,26 @@ def stereo_views(n: int, seed: int, rig: StereoTruth | None = None, board: Board
     ps = sample_poses(n, rng, lambda: _sample_pinhole_pose(rig.left, board, pr, rng), both)
     heats = _heat_sequence(n, rng, board)
     with _bar(2 * n, "render views", progress) as bar:
-        left = _render_all(rig.left, board, ps, heats, rng, bar)
-        right = _render_all(rig.right, board, [(rig.R @ R, rig.R @ t + rig.T) for R, t in ps], heats, rng, bar)
+        left = _render_all(rig.left, board, ps, heats, rng, bar, look, tape)
+        right = _render_all(rig.right, board, [(rig.R @ R, rig.R @ t + rig.T) for R, t in ps], heats, rng, bar, look,
+                            tape)
     return ViewSet("stereo", [f"{k:03d}" for k in range(n)], left, {"left": rig.left, "right": rig.right}, ps,
                    right_images=right, stereo=rig, board=board)
 
 
 def omni_views(n: int, seed: int, cam: CameraTruth | None = None, board: Board = THESIS_BOARD,
-               poses: PoseRange | None = None, progress: bool = False) -> ViewSet:
+               poses: PoseRange | None = None, progress: bool = False, look: SensorLook = SensorLook(),
+               tape_sd_m: float = 0.0) -> ViewSet:
+    """``look``: the camera's blur and noise; ``tape_sd_m``: hand-laid squares (:func:`tape_offsets`)."""
     cam = cam or omni_ir()
+    tape = tape_offsets(board, tape_sd_m, seed)
     rng = np.random.default_rng(seed)
     pr = poses or PoseRange(distance_m=(0.35, 0.6), tilt_deg=30.0, roll_deg=20.0, margin_px=3.0, min_square_px=7.0)
     ps = sample_poses(n, rng, lambda: _sample_omni_pose(cam, board, pr, rng),
                       lambda R, t: _visible(cam, board, R, t, pr))
     heats = _heat_sequence(n, rng, board)
     with _bar(n, "render views", progress) as bar:
-        images = _render_all(cam, board, ps, heats, rng, bar)
+        images = _render_all(cam, board, ps, heats, rng, bar, look, tape)
     return ViewSet("omni", [f"view_{k:03d}.png" for k in range(n)], images, {cam.name: cam}, ps, board=board)
 
 

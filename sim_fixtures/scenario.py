@@ -186,6 +186,7 @@ class Scenario:
     bystanders: tuple[Actor, ...] = ()
     description: str = ""
     mission: dict[str, Any] = field(default_factory=dict)  # mission settings, validated by app.config
+    tmf: dict[str, Any] = field(default_factory=dict)  # the TMF experiment's [tmf] table, validated there
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
     source: str = field(default="", compare=False)  # the file it was read from ("" when built in code)
 
@@ -255,6 +256,7 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "scenario") -> Scenari
         dt_s=float(raw["dt_s"]), world=world, target=_actor(raw["target"]), robots=tuple(robots),
         bystanders=tuple(_actor(b) for b in raw.get("bystanders", [])),
         description=raw.get("description", ""), mission=copy.deepcopy(raw.get("mission", {})),
+        tmf=copy.deepcopy(raw.get("tmf", {})),
         raw=copy.deepcopy(raw),
     )
 

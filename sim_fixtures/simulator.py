@@ -37,6 +37,7 @@ from sim_fixtures.sensors import THERMAL_RANGE_C, SceneTables, SimCamera, make_c
 from sim_fixtures.textures import make_texture
 from sim_fixtures.world import (
     Body,
+    HumanBodyModel,
     ScriptedPath,
     build_world_materials,
     obstacle_penetration,
@@ -58,13 +59,17 @@ class SimActor:
         self.path = ScriptedPath(spec.waypoints_m, spec.speed_mps, spec.loop, spec.pause_s, spec.start_delay_s,
                                  spec.pause_turn_deg)
         self.state = self.path.state(0.0)
+        self.t = 0.0
 
     def update(self, t: float) -> None:
         self.state = self.path.state(t)
+        self.t = t
 
-    def prims(self) -> list[Prim]:
-        x, y, heading, speed, travelled = self.state
-        return self.body.prims(x, y, heading, travelled, speed > 0)
+    def prims(self, offset_s: float = 0.0) -> list[Prim]:
+        """The body's primitives now, or ``offset_s`` seconds later (a camera whose frame is taken then)."""
+        t = self.t + offset_s
+        x, y, heading, speed, travelled = self.state if offset_s == 0.0 else self.path.state(max(t, 0.0))
+        return self.body.prims(x, y, heading, travelled, speed > 0, t)
 
     def truth(self) -> ActorTruth:
         x, y, heading, speed, _ = self.state
@@ -95,8 +100,21 @@ class SimRobot:
 
 
 class Simulator:
-    def __init__(self, scenario: Scenario, render: bool = True) -> None:
+    """``body_model``: people are drawn by :class:`sim_fixtures.world.HumanBodyModel` (tapered, bent legs, a coat,
+    a bag, sway; its draws from their own generator, ``[seed, 2323]``) instead of cylinders under a box;
+    ``time_offsets_s``: per robot, how much later than the tick its cameras take their frames (the people move
+    meanwhile; the truth stays at the tick). Both default to the plain simulator, bit for bit."""
+
+    def __init__(self, scenario: Scenario, render: bool = True, body_model: HumanBodyModel | None = None,
+                 time_offsets_s: dict[str, float] | None = None) -> None:
         self.scenario, self.render_enabled = scenario, render
+        self.time_offsets_s = dict(time_offsets_s or {})
+        unknown = set(self.time_offsets_s) - {r.name for r in scenario.robots}
+        if unknown:
+            raise KeyError(f"time offsets for unknown robots {sorted(unknown)}")
+        for name, v in self.time_offsets_s.items():
+            if not math.isfinite(v):
+                raise ValueError(f"time_offsets_s[{name!r}] must be finite, got {v!r}")
         self.dt = scenario.dt_s
         root = np.random.SeedSequence(scenario.seed)
         s_world, s_actors, s_robots, s_ticks, s_cams = root.spawn(5)
@@ -106,8 +124,9 @@ class Simulator:
         rng_bodies = np.random.default_rng(s_actors)
         actor_specs = [("target", scenario.target)] + [
             (b.name or f"bystander{i}", b) for i, b in enumerate(scenario.bystanders)]
+        model_rng = np.random.default_rng([int(scenario.seed), 2323]) if body_model is not None else None
         self.actors = [SimActor(name, spec, Body(spec.kind, i, self.table, rng_bodies, world.ambient_c, spec.color,
-                                                 spec.height_m, name))
+                                                 spec.height_m, name, body_model, model_rng))
                        for i, (name, spec) in enumerate(actor_specs)]
         light = Light(math.radians(world.lighting.light_azimuth_deg), math.radians(world.lighting.light_elevation_deg))
         room = tuple(world.size_m)
@@ -253,10 +272,10 @@ class Simulator:
         wave = 0.6 * math.sin(2 * math.pi * t / 17.0 + p1) + 0.4 * math.sin(2 * math.pi * t / 5.3 + p2)
         return self._brightness * (1.0 + self._variation * wave)
 
-    def scene_prims(self) -> list[Prim]:
+    def scene_prims(self, offset_s: float = 0.0) -> list[Prim]:
         prims = list(self.static_prims)
         for a in self.actors:
-            prims.extend(a.prims())
+            prims.extend(a.prims(offset_s))
         for r in self.robots.values():
             x, y, th = r.drive.pose
             prims.extend(r.body.prims(float(x), float(y), float(th)))
@@ -276,7 +295,9 @@ class Simulator:
             pose = tuple(float(v) for v in r.drive.pose)
             images, boxes, depth, scans = {}, {}, None, {}
             own = set(range(*r.body.id_range))
-            prims = [p for p in all_prims if p.obj not in own]
+            offset = self.time_offsets_s.get(name, 0.0)
+            seen = all_prims if offset == 0.0 or not self.render_enabled else self.scene_prims(offset)
+            prims = [p for p in seen if p.obj not in own]
             if r.laser is not None:  # scans come with or without rendering: they are cheap
                 scan = r.laser.scan(prims, pose, self.t)
                 if scan is not None:
