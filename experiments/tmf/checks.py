@@ -6,6 +6,9 @@ fusion" section quotes, each printing them and checking the claims made about th
     python -m experiments.tmf.checks stances      # 8 drawn stances, the static ranges
     python -m experiments.tmf.checks calibration  # the noise model's fit on the 16 calibration stances
     python -m experiments.tmf.checks trials [--n 24] [--first K] [--plot PNG]   # the README's trial tables
+    python -m experiments.tmf.checks realistic-calibration   # the realistic profile's noise model's fit
+    python -m experiments.tmf.checks realistic [--n 24]   # the realistic profile over drawn stances: issue 23's goals
+    python -m experiments.tmf.checks sources [--n 8]      # each realistic error source alone: its share
 
 The tests (``tests/test_experiment_tmf*.py``, ``tests/test_stance_trials.py``) run short versions: the scenario's
 claims (:func:`scenario_claims`, :func:`od_right_claims`) on the scenario with 1 s pauses instead of 5 s
@@ -22,6 +25,8 @@ import dataclasses
 import sys
 from collections.abc import Callable
 from typing import Any
+
+import numpy as np
 
 
 class Claims:
@@ -205,21 +210,190 @@ def check_trials(claim: Claims, n: int = 24, first: int = 0, plot: str | None = 
     return out
 
 
+REALISTIC_PAUSE_S = 1.0  # the realistic runs' pauses: the same stances and walk, a fifth of the static ticks
+FACTOR = 2.0  # each single sensor within a factor of two of the paper's figure at its range (issue 23)
+
+
+def realistic_settings(sources: tuple[str, ...] | None = None):
+    """The realistic profile's settings (every source, or only ``sources``) with 1 s pauses."""
+    from experiments.tmf.experiment import profile_settings
+
+    return dataclasses.replace(profile_settings("realistic", sources), pause_s=REALISTIC_PAUSE_S)
+
+
+def paper_single(name: str) -> dict[str, float]:
+    """The paper's stereo and O-D fusion errors (mm) at range ``name`` (Table IV)."""
+    from experiments.tmf.experiment import PAPER
+
+    row = PAPER["table_iv"][name]
+    return {"stereo": row["stereo_mm"], "od_fusion": row["od_fusion_mm"]}
+
+
+def realistic_claims(claim: Callable[[bool, str], None], out: dict[str, Any], band: bool = True) -> None:
+    """Issue 23's goals on a realistic trials result: each single sensor within a factor of two of the paper (with
+    ``band``), MAP below both with its paired margin clear of zero, the occlusion's weighted position at or below the
+    better single sensor, and MAP's mean NEES inside its 95 % band."""
+    for name in ("close", "medium", "long"):
+        e = out["ranges"][name]
+        if band:
+            for m, paper in paper_single(name).items():
+                v = e[f"{m}_mm"]
+                claim(v is not None and paper / FACTOR <= v <= paper * FACTOR,
+                      f"{name}: {m} {v:.1f} mm within a factor of {FACTOR:g} of the paper's {paper:.1f} mm "
+                      f"({paper / FACTOR:.0f}-{paper * FACTOR:.0f})")
+        lo = e["margin_ci95"][0] if e["margin_ci95"] else float("nan")
+        claim(e["margin_mm"] is not None and e["margin_mm"] > 0 and lo > 0,
+              f"{name}: MAP {e['map_mm']:.1f} mm, {e['margin_mm']:+.1f} mm below {e['margin_vs']} [95 % "
+              f"{lo:+.1f}, {e['margin_ci95'][1]:+.1f}]")
+        b = e["nees_band95"]
+        claim(e["map_nees"] is not None and b[0] <= e["map_nees"] <= b[1],
+              f"{name}: MAP mean NEES {e['map_nees']:.2f} inside its 95 % band [{b[0]:.2f}, {b[1]:.2f}] "
+              f"(stereo {e['stereo_nees']:.2f}, O-D fusion {e['od_fusion_nees']:.2f})")
+    o = out["occlusion"]
+    if not o["n_trials"]:
+        claim(False, "occlusion: no trial with an occlusion figure")
+        return
+    claim(o["weighted_mm"] <= min(o["stereo_mm"], o["od_fusion_mm"]) + 1e-9,
+          f"occlusion: weighted {o['weighted_mm']:.1f} mm at or below the better of stereo {o['stereo_mm']:.1f} and "
+          f"O-D fusion {o['od_fusion_mm']:.1f} (margin {o['margin_mm']:+.1f} [{o['margin_ci95'][0]:+.1f}, "
+          f"{o['margin_ci95'][1]:+.1f}])")
+
+
+def format_realistic(out: dict[str, Any]) -> str:
+    """The realistic run beside the paper: per range stereo (legs), the paper's stereo (features), O-D, MAP."""
+    from experiments.tmf.experiment import PAPER
+
+    p4, p7 = PAPER["table_iv"], PAPER["table_vii"]
+    lines = ["realistic profile vs the paper (mm): sim [95 %] / paper"]
+    for name in ("close", "medium", "long"):
+        e = out["ranges"][name]
+
+        def ci(m: str, e: dict[str, Any] = e) -> str:
+            v, c = e[f"{m}_mm"], e[f"{m}_ci95"]
+            return "n/a" if v is None else f"{v:.1f} [{c[0]:.1f}, {c[1]:.1f}]"
+
+        lines.append(f"{name:7s} stereo {ci('stereo')} / {p4[name]['stereo_mm']:.1f}; features {ci('stereo_features')}"
+                     f"; O-D {ci('od_fusion')} / {p4[name]['od_fusion_mm']:.1f}; average {ci('average')} / "
+                     f"{p7['average'].get(f'{name}_mm') or float('nan'):.1f}; MAP {ci('map')} / "
+                     f"{p7['map'].get(f'{name}_mm') or float('nan'):.1f}; NEES MAP {e['map_nees']:.2f} "
+                     f"band [{e['nees_band95'][0]:.2f}, {e['nees_band95'][1]:.2f}]")
+    profs = [t["profile"] for t in out["trials"]["per_trial"] if "profile" in t]
+    cal = [p["calibration"] for p in profs if "calibration" in p]
+    if cal:
+        keys = ("stereo_reprojection_px", "omni_reprojection_px", "stereo_rotation_err_deg", "baseline_err_mm")
+        lines.append("lab calibration over the trials (mean |x|): " + ", ".join(
+            f"{k} {np.mean([abs(c[k]) for c in cal]):.3f}" for k in keys))
+    skews = [abs(p["time_skew_ms"]) for p in profs if p.get("time_skew_ms")]
+    if skews:
+        lines.append(f"time skew: mean |skew| {np.mean(skews):.1f} ms")
+    return "\n".join(lines)
+
+
+REALISTIC_CALIBRATION_TICKS = 90  # with 1 s pauses the three static ranges end by tick 50
+
+
+def check_realistic_calibration(claim: Claims, progress: bool = True) -> dict[str, Any]:
+    """The committed ``REALISTIC_NOISE`` is what ``--calibrate`` fits on calibration stances 1000-1015 in the
+    realistic profile (1 s pauses), and the fitted covariances are honest there."""
+    from experiments.tmf.calibrate import calibrate, format_calibration
+    from experiments.tmf.experiment import REALISTIC_NOISE
+
+    out = calibrate(jobs=1, progress=progress, settings=realistic_settings(), max_ticks=REALISTIC_CALIBRATION_TICKS)
+    print(format_calibration(out))
+    claim(REALISTIC_NOISE is not None, "REALISTIC_NOISE is committed")
+    if REALISTIC_NOISE is not None:
+        for name, fitted in out["fit"].items():
+            if not hasattr(REALISTIC_NOISE, name):
+                continue
+            mine = getattr(REALISTIC_NOISE, name)
+            claim(abs(fitted - mine) <= 0.01 * max(abs(mine), 1e-3),
+                  f"REALISTIC_NOISE.{name} = {mine:g}, fitted {fitted:.5g} (within 1 %)")
+    return out
+
+
+def check_realistic(claim: Claims, n: int = 24, first: int = 0, progress: bool = True,
+                    json_out: str | None = None, max_ticks: int | None = None) -> dict[str, Any]:
+    """``experiment tmf --profile realistic --trials n --pause-s 1``: issue 23's goals (:func:`realistic_claims`)."""
+    from app import strict_json
+    from experiments.tmf.trials import format_trials, run_trials
+
+    out = run_trials(n, first=first, settings=realistic_settings(), jobs=1, progress=progress, max_ticks=max_ticks)
+    print(format_trials(out))
+    print(format_realistic(out))
+    if json_out:
+        with open(json_out, "w", encoding="utf-8") as f:
+            f.write(strict_json.dumps(out))
+    realistic_claims(claim, out)
+    return out
+
+
+def check_sources(claim: Claims, n: int = 8, first: int = 0, progress: bool = True,
+                  json_out: str | None = None, max_ticks: int | None = None) -> dict[str, Any]:
+    """Each realistic error source on its own over trials ``first``.. ``first + n - 1`` (and the ideal profile):
+    its share of the errors. Claims: every source alone keeps stereo and the O-D fusion below the paper's figures
+    (no single source makes the whole error)."""
+    from app import strict_json
+    from experiments.tmf.experiment import profile_settings
+    from experiments.tmf.realistic import SOURCES
+    from experiments.tmf.trials import run_trials
+
+    rows: dict[str, Any] = {}
+    runs = [("ideal", dataclasses.replace(profile_settings("ideal"), pause_s=REALISTIC_PAUSE_S))]
+    runs += [(src, realistic_settings((src,))) for src in SOURCES]
+    for name, settings in runs:
+        out = run_trials(n, first=first, settings=settings, jobs=1, progress=progress, max_ticks=max_ticks)
+        rows[name] = {"ranges": out["ranges"], "occlusion": out["occlusion"], "wall_s": out["wall_s"]}
+    print(format_sources(rows, n, first))
+    if json_out:
+        with open(json_out, "w", encoding="utf-8") as f:
+            f.write(strict_json.dumps(rows))
+    for name, r in rows.items():
+        for rng in ("close", "medium", "long"):
+            e = r["ranges"][rng]
+            for m, paper in paper_single(rng).items():
+                claim(e[f"{m}_mm"] is not None and e[f"{m}_mm"] < paper,
+                      f"{name} alone, {rng}: {m} {e[f'{m}_mm']:.1f} mm below the paper's {paper:.1f}")
+    return rows
+
+
+def format_sources(rows: dict[str, Any], n: int, first: int) -> str:
+    lines = [f"each error source alone, trials {first}-{first + n - 1}: mean |distance error| (mm) stereo / O-D "
+             "fusion / MAP per range; occlusion stereo / O-D / weighted"]
+    for name, r in rows.items():
+        cells = []
+        for rng in ("close", "medium", "long"):
+            e = r["ranges"][rng]
+            cells.append("/".join("n/a" if e[f"{m}_mm"] is None else f"{e[f'{m}_mm']:.1f}"
+                                  for m in ("stereo", "od_fusion", "map")))
+        o = r["occlusion"]
+        occ = "/".join("n/a" if o[f"{m}_mm"] is None else f"{o[f'{m}_mm']:.1f}"
+                       for m in ("stereo", "od_fusion", "weighted"))
+        lines.append(f"{name:12s} " + " | ".join(cells) + f" | occ {occ}  ({r['wall_s']:.0f} s)")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m experiments.tmf.checks", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("check", choices=("scenario", "od-right", "stances", "calibration", "trials"))
+    p.add_argument("check", choices=("scenario", "od-right", "stances", "calibration", "trials", "realistic",
+                                      "sources", "realistic-calibration"))
     p.add_argument("--n", type=int, default=24, help="trials: how many stances (default 24)")
     p.add_argument("--first", type=int, default=0, help="trials: the first trial (default 0)")
     p.add_argument("--plot", metavar="PNG", help="trials: write a picture of every trial's errors")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--json", metavar="FILE", help="realistic, sources: also write the result as JSON")
     args = p.parse_args(argv)
     claim, progress = Claims(), not args.quiet
     if args.check == "trials":
         check_trials(claim, args.n, args.first, args.plot, progress)
+    elif args.check == "realistic":
+        check_realistic(claim, args.n, args.first, progress, args.json)
+    elif args.check == "sources":
+        check_sources(claim, args.n, args.first, progress, args.json)
     else:
         {"scenario": check_scenario, "od-right": check_od_right, "stances": check_stances,
-         "calibration": check_calibration}[args.check](claim, progress)
+         "calibration": check_calibration, "realistic-calibration": check_realistic_calibration}[args.check](
+            claim, progress)
     if claim.failed:
         print(f"{args.check}: {len(claim.failed)} claim(s) FAILED", file=sys.stderr)
         return 1

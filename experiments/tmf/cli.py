@@ -57,6 +57,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--jobs", type=int, metavar="J", help="with --trials or --calibrate: worker processes (default: up to 2)"
     )
     parser.add_argument("--plot", metavar="PNG", help="with --trials: write a picture of every trial's errors")
+    parser.add_argument(
+        "--profile",
+        choices=("ideal", "realistic"),
+        help="the sensor profile (default: the scenario's [tmf] profile, else ideal): realistic adds the lab's "
+        "calibration, surveyed robot poses, time skew, non-cylinder bodies and the thermal optics",
+    )
+    parser.add_argument(
+        "--sources",
+        metavar="LIST",
+        help="with --profile realistic: only these error sources, comma-separated (calibration, pose, skew, body, "
+        "optics; default all)",
+    )
+    parser.add_argument("--pause-s", type=float, metavar="S",
+                        help="the person's pauses in seconds (default: the scenario's, 5 s; 1 s is a fifth of the "
+                        "static ticks)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -68,6 +83,11 @@ def run(args: argparse.Namespace) -> int:
         return 2
     progress = not getattr(args, "quiet", False)
     settings = dataclasses.replace(TmfSettings(), use_od_right=bool(getattr(args, "od_right", False)))
+    try:
+        settings = _profile(args, settings)
+    except ValueError as exc:
+        print(exc, file=sys.stderr)
+        return 2
     trials = getattr(args, "trials", None)
     if trials is None and getattr(args, "plot", None):
         print("--plot needs --trials", file=sys.stderr)
@@ -117,6 +137,28 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(format_tables(out))
     return 0
+
+
+def _profile(args: argparse.Namespace, settings):
+    """``settings`` in the profile asked for (``--profile``, else the scenario's ``[tmf] profile``), with
+    ``--sources`` and ``--pause-s``; a bad value raises ValueError naming the option or key."""
+    from experiments.tmf.experiment import profile_settings
+    from experiments.tmf.realistic import parse_sources, scenario_profile
+    from sim_fixtures.scenario import load_scenario
+
+    profile = getattr(args, "profile", None)
+    if profile is None:
+        profile = scenario_profile(load_scenario(settings.scenario))
+    text = getattr(args, "sources", None)
+    sources = None if text is None else parse_sources(text)
+    pause = getattr(args, "pause_s", None)
+    if pause is not None:
+        import math
+
+        if not (math.isfinite(pause) and pause > 0):
+            raise ValueError(f"--pause-s must be a number of seconds > 0, got {pause}")
+        settings = dataclasses.replace(settings, pause_s=float(pause))
+    return profile_settings(profile, sources, settings)
 
 
 def main(argv=None) -> int:

@@ -103,6 +103,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from experiments.tmf import realistic
 from experiments.tmf.omni_legs import fit_ring_legs
 from experiments.tmf.reliability import ReliabilityWeights
 from perception.cameras import camera_from_info, project_world
@@ -225,6 +226,11 @@ class TmfSettings:
 
     ``noise``: the estimators' noise models (:class:`NoiseModel`, calibrated by ``--calibrate``).
 
+    ``profile``: ``"ideal"``, the simulator's exact cameras, true poses, one instant, cylinder legs; ``"realistic"``,
+    the error sources of ``realistic`` (:class:`experiments.tmf.realistic.RealisticProfile`: the lab's calibration,
+    surveyed poses, time skew, a body that is not cylinders, the thermal optics; ``.only(...)`` keeps some).
+    :func:`profile_settings` gives either with its calibrated noise model.
+
     ``pause_s``: how long the person stands at each waypoint and before setting off, in seconds (None: the
     scenario's own, 5 s in ``tmf_two_robots``); the run is shortened by the time saved (:func:`with_pauses`). The
     tests run the scenario with 1 s pauses: the same stances and walk, a fifth of the static ticks.
@@ -243,6 +249,8 @@ class TmfSettings:
     weighted_gains: bool = True
     noise: NoiseModel = NoiseModel()
     pause_s: float | None = None
+    profile: str = "ideal"
+    realistic: realistic.RealisticProfile = realistic.RealisticProfile()
 
     def __post_init__(self) -> None:
         if not isinstance(self.scenario, str) or not self.scenario:
@@ -259,12 +267,46 @@ class TmfSettings:
             raise ValueError(f"TmfSettings.map_blend must be a number in [0, 1], got {b!r}")
         if not isinstance(self.noise, NoiseModel):
             raise ValueError(f"TmfSettings.noise must be a NoiseModel, got {type(self.noise).__name__}")
+        if self.profile not in realistic.PROFILES:
+            raise ValueError(f"TmfSettings.profile must be one of {', '.join(map(repr, realistic.PROFILES))}, "
+                             f"got {self.profile!r}")
+        if not isinstance(self.realistic, realistic.RealisticProfile):
+            raise ValueError(f"TmfSettings.realistic must be a RealisticProfile, got {type(self.realistic).__name__}")
         p = self.pause_s
         if p is not None and (isinstance(p, bool) or not isinstance(p, (int, float)) or not 0.0 < p < math.inf):
             raise ValueError(f"TmfSettings.pause_s must be None or a number of seconds > 0, got {p!r}")
 
 
 DEFAULT_SETTINGS = TmfSettings()
+# The realistic profile's noise model: the same calibration as NoiseModel's (trials 1000-1015, never the
+# evaluation's, static ranges) with every realistic source on and 1 s pauses (``python -m experiments.tmf.checks
+# realistic-calibration``, 7 min on one core): mean NEES 2.00 / 2.00 / 2.02 (features, legs, O-D fusion) there. The
+# pixel terms now carry what the realistic sources add in pixels: the ir_left ray's centre is 25-72 px off the
+# body's centre (the warm pixels' centre or the legs' midpoint of a person with a bag, arms and a coat), the ring's
+# 2.7-3.2 px (the survey's 0.32 degrees of heading alone is 1.1 px at the person's ring radius).
+REALISTIC_NOISE: NoiseModel | None = NoiseModel(
+    ray_sigma_px=48.669,
+    ring_sigma_px=2.862,
+    stereo_body_depth_m=0.0217,
+    stereo_body_lateral_m=0.0576,
+    legs_disparity_px=2.280,
+    legs_column_px=6.950,
+    legs_width_px=0.145,
+)
+
+
+def profile_settings(profile: str = "ideal", sources: tuple[str, ...] | None = None,
+                     base: TmfSettings = DEFAULT_SETTINGS) -> TmfSettings:
+    """``base`` in ``profile`` with that profile's noise model; ``sources``: the realistic sources kept (all)."""
+    if profile not in realistic.PROFILES:
+        raise ValueError(f"profile: unknown profile {profile!r} (one of {', '.join(realistic.PROFILES)})")
+    if profile == "ideal":
+        if sources is not None:
+            raise ValueError("--sources needs --profile realistic")
+        return replace(base, profile="ideal")
+    prof = base.realistic if sources is None else base.realistic.only(*sources)
+    noise = REALISTIC_NOISE if REALISTIC_NOISE is not None else base.noise
+    return replace(base, profile="realistic", realistic=prof, noise=noise)
 
 
 def with_pauses(scenario, pause_s: float | None):
@@ -634,11 +676,33 @@ def run_experiment(
     from sim_fixtures.simulator import Simulator
 
     scenario = with_pauses(load_scenario(settings.scenario) if scenario is None else scenario, settings.pause_s)
-    sim = Simulator(scenario)
+    prof = settings.realistic if settings.profile == "realistic" else None
+    if prof is None:
+        sim = Simulator(scenario)
+    else:
+        scenario = realistic.realistic_scenario(scenario, prof)
+        sim = realistic.make_simulator(scenario, prof)
     infos = sim.camera_infos()
     i_left, i_right = infos["stereo_ir"]["ir_left"], infos["stereo_ir"]["ir_right"]
     i_omni = infos["omni_ir"]["omni"]
+    true_mount = i_left.mount_m  # scoring: the distance from the true left optical centre
     baseline = float(np.linalg.norm(np.subtract(i_left.mount_m, i_right.mount_m)))
+    rig = degrade = None
+    profile_report: dict[str, Any] = {}
+    if prof is not None:
+        profile_report = {"sources": list(prof.active), "time_skew_ms": 1e3 * realistic.time_skew_s(
+            scenario.seed, prof.skew)}
+        if prof.optics is not None:
+            ring_mask = sim.robots["omni_ir"].cameras[0].inside
+            degrade = {name: realistic.Degrader(prof.optics, (info.height, info.width), scenario.seed, k,
+                                                ring_mask if name == "omni" else None)
+                       for k, (name, info) in enumerate((("ir_left", i_left), ("ir_right", i_right),
+                                                         ("omni", i_omni)))}
+            profile_report["extra_blur_sigma_px"] = prof.optics.extra_blur_sigma_px
+        if prof.calibration is not None:  # the estimators get the lab's calibration, the images its rectification
+            rig = realistic.lab_calibration(scenario.seed, prof.calibration, i_left, i_right, i_omni, baseline)
+            i_left, i_right, i_omni, baseline = rig.left, rig.right, rig.omni, rig.baseline_m
+            profile_report["calibration"] = rig.report
     det = create_detector("yolo_onnx", model_path=MODEL_PATH, threads=1)
     cfg = StereoConfig(centre=settings.stereo_centre)
     fuser = MapFuser(
@@ -660,13 +724,21 @@ def run_experiment(
         bs, bo = bundles["stereo_ir"], bundles["omni_ir"]
         pose_s, pose_o = bs.truth.robot_pose, bo.truth.robot_pose
         tgt = bs.truth.actors["target"]
-        cam_xy = _world_of_body(pose_s, i_left.mount_m)
+        cam_xy = _world_of_body(pose_s, true_mount)
         true_xy = np.array([tgt.x, tgt.y])
         true_d = float(np.linalg.norm(true_xy - cam_xy))
+        images = {"ir_left": bs.images["ir_left"], "ir_right": bs.images["ir_right"], "omni": bo.images["omni"]}
+        if prof is not None:  # what the robots believe: surveyed poses, degraded and rectified images
+            pose_s = realistic.surveyed_pose(scenario.seed, 0, pose_s, prof.pose)
+            pose_o = realistic.surveyed_pose(scenario.seed, 1, pose_o, prof.pose)
+            if degrade is not None:
+                images = {name: degrade[name](img) for name, img in images.items()}
+            if rig is not None:
+                images["ir_left"], images["ir_right"] = rig.rectify(images["ir_left"], images["ir_right"])
 
-        d_left = _best(det.detect(bs.images["ir_left"]))
-        d_right = _best(det.detect(bs.images["ir_right"]))
-        d_omni = _best(det.detect(bo.images["omni"]))
+        d_left = _best(det.detect(images["ir_left"]))
+        d_right = _best(det.detect(images["ir_right"]))
+        d_omni = _best(det.detect(images["omni"]))
 
         est: dict[str, np.ndarray] = {}
         covs: dict[str, np.ndarray] = {}
@@ -676,7 +748,7 @@ def run_experiment(
         stereo_ok = False
         left_legs = None
         if d_left is not None:
-            res = locate_person(bs.images["ir_left"], bs.images["ir_right"], d_left.box, i_left, baseline, cfg)
+            res = locate_person(images["ir_left"], images["ir_right"], d_left.box, i_left, baseline, cfg)
             n_stereo = int(res.n_inliers) if res.valid else 0
             if res.valid:
                 stereo_ok = True
@@ -703,18 +775,18 @@ def run_experiment(
                                                  *(float(w) for w in res.legs.widths_px)]
         n_od = 0
         if d_omni is not None:
-            n_od = _od_features(bo.images["omni"], d_omni.box, cfg)
-            uo, vo, spread_o = ring_centre(bo.images["omni"], d_omni.box, i_omni, settings)
+            n_od = _od_features(images["omni"], d_omni.box, cfg)
+            uo, vo, spread_o = ring_centre(images["omni"], d_omni.box, i_omni, settings)
             for name, d, info, img in (
                 ("od_fusion", d_left, i_left, "ir_left"),
                 ("od_right", d_right, i_right, "ir_right"),
             ):
                 if d is None or (name == "od_right" and not settings.use_od_right):
                     continue
-                up, vp = person_centre(bs.images[img], d.box, info, settings)
+                up, vp = person_centre(images[img], d.box, info, settings)
                 if name == "od_fusion" and settings.left_centre == "legs":  # the left image alone, stereo fit or not
                     bearing = (centre_bearing(left_legs) if left_legs is not None else
-                               left_centre_bearing(bs.images[img], d.box, info.fx, info.cx))
+                               left_centre_bearing(images[img], d.box, info.fx, info.cx))
                     if bearing is not None:
                         up = info.cx + info.fx * math.tan(bearing)
                 p = _intersect(uo, vo, i_omni, pose_o, up, vp, info, pose_s)
@@ -820,6 +892,7 @@ def run_experiment(
     if progress:
         print(file=sys.stderr)
     out = _summarise(rows, n_ticks, time.perf_counter() - t0, settings)
+    out["profile"] = {"name": settings.profile, **profile_report}
     if keep_rows:
         out["rows"] = rows
     return out

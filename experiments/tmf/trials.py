@@ -92,6 +92,21 @@ def _margin(used: list[dict[str, Any]], entry: dict[str, Any], fused: str, rng: 
     return {"margin_mm": float(d.mean()), "margin_ci95": _interval(d, rng), "margin_vs": better}
 
 
+def _nees(used: list[dict[str, Any]]) -> dict[str, Any]:
+    """Mean NEES over the trials of each source with a covariance, and the 95 % band of an honest mean of 2-D NEES
+    over that many independent trials, ``chi2(2 n) / n`` (Bar-Shalom's test over n runs: the ticks of one trial
+    share its stance and set-up, so a trial counts once)."""
+    from scipy.stats import chi2
+
+    out: dict[str, Any] = {}
+    for m in ("stereo", "od_fusion", "map"):
+        v = [p[f"{m}_nees"] for p in used if p.get(f"{m}_nees") is not None]
+        out[f"{m}_nees"] = float(np.mean(v)) if v else None
+    n = len(used)
+    out["nees_band95"] = [float(chi2.ppf(0.025, 2 * n) / n), float(chi2.ppf(0.975, 2 * n) / n)] if n else None
+    return out
+
+
 def summarise_trials(trials: list[dict], stance_sd_deg: float) -> dict:
     """Means over trials (each trial's own mean, so every trial counts once) with 95 % bootstrap intervals."""
     rng = np.random.default_rng(12345)
@@ -100,6 +115,7 @@ def summarise_trials(trials: list[dict], stance_sd_deg: float) -> dict:
         entry, used = _means([t["ranges"][name] for t in trials], RANGE_METHODS, rng)
         entry["map_wins"] = sum(1 for p in used if p["map_mm"] < min(p["stereo_mm"], p["od_fusion_mm"]))
         entry.update(_margin(used, entry, "map", rng))
+        entry.update(_nees(used))
         ranges[name] = entry
     occlusion, used = _means([t["occlusion"] for t in trials], OCCLUSION_METHODS, rng)
     occlusion["weighted_wins"] = sum(1 for p in used if p["weighted_mm"] <= min(p["stereo_mm"], p["od_fusion_mm"]))
@@ -119,6 +135,7 @@ def summarise_trials(trials: list[dict], stance_sd_deg: float) -> dict:
             "ranges": {n: {k: t["ranges"][n][k] for k in ("n", *(f"{m}_mm" for m in RANGE_METHODS))}
                        for n in ("close", "medium", "long")},
             "occlusion": {k: t["occlusion"][k] for k in ("n", *(f"{m}_mm" for m in OCCLUSION_METHODS))},
+            **({"profile": t["profile"]} if "profile" in t else {}),
         }
         for t in trials
     ]
