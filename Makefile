@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 RUN_DIR ?= runs/square
 SCENARIO ?= square
 
-.PHONY: run test test-quick scenarios evaluate soak bench experiment-tmf experiment-tmf-checks experiment-tmf-trials lint install install-test clean
+.PHONY: run test test-quick scenarios evaluate soak bench experiment-tmf experiment-tmf-checks experiment-tmf-trials experiment-tmf-realistic lint install install-test clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -124,6 +124,14 @@ experiment-tmf-trials: install-test
 	@mkdir -p runs/experiment_tmf
 	$(BIN)/python -m experiments.tmf.checks trials --n 24 --plot runs/experiment_tmf/trials.png
 	$(BIN)/python -m experiments.tmf.checks trials --n 24 --first 24
+
+# Issue 23: the realistic sensor profile (lab calibration, surveyed poses, time skew, bodies that are not cylinders,
+# thermal optics) over 24 drawn stances, its noise model's fit, and each error source alone over 8 stances
+experiment-tmf-realistic: install-test
+	@mkdir -p runs/experiment_tmf
+	$(BIN)/python -m experiments.tmf.checks realistic-calibration
+	$(BIN)/python -m experiments.tmf.checks realistic --n 24 --json runs/experiment_tmf/realistic.json
+	$(BIN)/python -m experiments.tmf.checks sources --n 8 --json runs/experiment_tmf/sources.json
 
 lint: install-test
 	$(BIN)/ruff check .

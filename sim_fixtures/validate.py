@@ -499,6 +499,16 @@ def _check_robot(v: Any, path: str) -> list[str]:
     return out
 
 
+TMF_PROFILES = ("ideal", "realistic")  # the TMF experiment's sensor profiles (experiments.tmf.realistic)
+
+
+def _check_tmf(v: Any, path: str) -> list[str]:
+    """The TMF experiment's ``[tmf]`` table: ``profile`` only."""
+    out: list[str] = []
+    _table(v, path, {"profile": _str(TMF_PROFILES, what="profile")}, [], "a [tmf] table", out)
+    return out
+
+
 _SCENARIO, _SCENARIO_REQ = _schema(Scenario, {
     "name": _str(nonempty=True),
     "seed": _num(integer=True, ge=0, note="random seeds are non-negative"),
@@ -509,6 +519,7 @@ _SCENARIO, _SCENARIO_REQ = _schema(Scenario, {
     "target": _check_actor,
     "robots": _array_of(_check_robot, "robot tables ([[robots]])", min_items=1),
     "bystanders": _array_of(_check_actor, "actor tables ([[bystanders]])"),
+    "tmf": _check_tmf,
 }, drop=("raw",))
 
 

@@ -300,14 +300,15 @@ def check_realistic_calibration(claim: Claims, progress: bool = True) -> dict[st
 
     out = calibrate(jobs=1, progress=progress, settings=realistic_settings(), max_ticks=REALISTIC_CALIBRATION_TICKS)
     print(format_calibration(out))
-    claim(REALISTIC_NOISE is not None, "REALISTIC_NOISE is committed")
-    if REALISTIC_NOISE is not None:
-        for name, fitted in out["fit"].items():
-            if not hasattr(REALISTIC_NOISE, name):
-                continue
-            mine = getattr(REALISTIC_NOISE, name)
-            claim(abs(fitted - mine) <= 0.01 * max(abs(mine), 1e-3),
-                  f"REALISTIC_NOISE.{name} = {mine:g}, fitted {fitted:.5g} (within 1 %)")
+    for name, fitted in out["fit"].items():
+        if not hasattr(REALISTIC_NOISE, name):
+            continue
+        mine = getattr(REALISTIC_NOISE, name)
+        claim(abs(fitted - mine) <= 0.01 * max(abs(mine), 1e-3),
+              f"REALISTIC_NOISE.{name} = {mine:g}, fitted {fitted:.5g} (within 1 %)")
+    for name in ("stereo_features", "stereo_legs", "od_fusion"):
+        claim(1.5 < out["mean_nees_fit"][name] < 2.5,
+              f"{name}: mean NEES {out['mean_nees_fit'][name]:.2f} with the fit")
     return out
 
 

@@ -84,6 +84,12 @@ robot poses (``bundle.truth.robot_pose``) place the cameras. The distance is mea
 plane from the ``ir_left`` optical centre (the stereo reference camera; the scenario's 1701 / 1300 / 762
 mm are measured from it), truth from ``bundle.truth.actors['target']``.
 
+Profiles (``TmfSettings.profile``, ``--profile``, the scenario's ``[tmf] profile``): ``ideal``, all of the above;
+``realistic`` (:mod:`experiments.tmf.realistic`), the error sources the paper names: the estimators get the cameras
+from a lab calibration on simulated heated-board views (the stereo images rectified with it), the robots' poses from
+a floor survey, the O-D robot's frames a few milliseconds off the stereo pair's, people who are not cylinders
+(:class:`sim_fixtures.world.HumanBodyModel`) and the thermal optics' fixed-pattern noise; the truth still scores.
+
 Phases: a static range is a tick where the person stands still (true speed < 0.05 m/s) within +-50 mm
 of 762 (close), 1300 (medium) or 1701 mm (long). The occlusion phase is every later tick (after the
 last static pause) where the ``ir_left`` or ``ir_right`` truth box shows less than 90 % of the person, or
@@ -284,7 +290,7 @@ DEFAULT_SETTINGS = TmfSettings()
 # pixel terms now carry what the realistic sources add in pixels: the ir_left ray's centre is 25-72 px off the
 # body's centre (the warm pixels' centre or the legs' midpoint of a person with a bag, arms and a coat), the ring's
 # 2.7-3.2 px (the survey's 0.32 degrees of heading alone is 1.1 px at the person's ring radius).
-REALISTIC_NOISE: NoiseModel | None = NoiseModel(
+REALISTIC_NOISE = NoiseModel(
     ray_sigma_px=48.669,
     ring_sigma_px=2.862,
     stereo_body_depth_m=0.0217,
@@ -305,8 +311,7 @@ def profile_settings(profile: str = "ideal", sources: tuple[str, ...] | None = N
             raise ValueError("--sources needs --profile realistic")
         return replace(base, profile="ideal")
     prof = base.realistic if sources is None else base.realistic.only(*sources)
-    noise = REALISTIC_NOISE if REALISTIC_NOISE is not None else base.noise
-    return replace(base, profile="realistic", realistic=prof, noise=noise)
+    return replace(base, profile="realistic", realistic=prof, noise=REALISTIC_NOISE)
 
 
 def with_pauses(scenario, pause_s: float | None):
@@ -969,7 +974,9 @@ def _summarise(rows: list[dict], n_ticks: int, wall_s: float, settings: TmfSetti
         "goals": goals,
         "paper": PAPER,
         "notes": [
-            "robot poses: simulator ground truth (the paper's robots are static and calibrated)",
+            ("robot poses: simulator ground truth (the paper's robots are static and calibrated)"
+             if settings.profile == "ideal" or settings.realistic.pose is None else
+             "robot poses: each robot's floor survey (realistic profile), scored against the truth"),
             "distance: ground-plane distance from the ir_left optical centre; error |est - true| in mm; *_signed_mm "
             "its mean with the sign (negative: short); *_pos_mm is the 2-D position error",
             "range means over ticks where both stereo and O-D fusion give an estimate (n); occlusion means over each "

@@ -32,9 +32,10 @@ from typing import Any
 import cv2
 import numpy as np
 
+from sim_fixtures.validate import TMF_PROFILES
 from sim_fixtures.world import HumanBodyModel
 
-PROFILES = ("ideal", "realistic")
+PROFILES = TMF_PROFILES  # the scenario's [tmf] profile is checked against them when it loads
 SOURCES = ("calibration", "pose", "skew", "body", "optics")
 GREY_PER_K = 255.0 / 30.0  # the simulator's thermal cameras map 14-44 degC to grey levels 0-255
 SIM_BLUR_SIGMA_PX = 1.1  # the simulator's own lens blur of the stereo images (sim_fixtures.sensors)
