@@ -126,12 +126,16 @@ experiment-tmf-trials: install-test
 	$(BIN)/python -m experiments.tmf.checks trials --n 24 --first 24
 
 # Issue 23: the realistic sensor profile (lab calibration, surveyed poses, time skew, bodies that are not cylinders,
-# thermal optics) over 24 drawn stances, its noise model's fit, and each error source alone over 8 stances
+# thermal optics): its noise model's fit, 24 drawn stances, each error source alone over 8 stances, and 320 x 240
+# (about 50 min on one core). The realistic check's claims are the issue's goals, and some are missed (README): its
+# FAILED lines are the honest figures, so make goes on past them ("-") and runs every check.
 experiment-tmf-realistic: install-test
 	@mkdir -p runs/experiment_tmf
 	$(BIN)/python -m experiments.tmf.checks realistic-calibration
-	$(BIN)/python -m experiments.tmf.checks realistic --n 24 --json runs/experiment_tmf/realistic.json
+	-$(BIN)/python -m experiments.tmf.checks realistic --n 24 --json runs/experiment_tmf/realistic.json
 	$(BIN)/python -m experiments.tmf.checks sources --n 8 --json runs/experiment_tmf/sources.json
+	-$(BIN)/python -m experiments.tmf.checks realistic --n 4 --sources pose,skew,body,optics --resolution 320x240
+	-$(BIN)/python -m experiments.tmf.checks realistic --n 4 --sources pose,skew,body,optics
 
 lint: install-test
 	$(BIN)/ruff check .

@@ -175,6 +175,15 @@ def test_optics_add_a_fixed_pattern_and_no_blur_the_simulator_lacks():
     assert (realistic.Degrader(optics, img.shape, 31, 2, mask)(img)[:5] == 0).all()
 
 
+def test_checks_resolution_needs_the_optics_source():
+    from experiments.tmf import checks
+
+    s = checks.realistic_settings(("body", "optics"), (320, 240))
+    assert s.realistic.optics.resolution == (320, 240) and s.realistic.active == ("body", "optics")
+    with pytest.raises(ValueError, match="--resolution needs the optics source"):
+        checks.realistic_settings(("body",), (320, 240))
+
+
 def test_resolution_changes_the_thermal_cameras_only(scenario):
     prof = realistic.RealisticProfile(optics=realistic.ThermalOptics(resolution=(320, 240)))
     sc = realistic.realistic_scenario(scenario, prof)

@@ -214,11 +214,18 @@ REALISTIC_PAUSE_S = 1.0  # the realistic runs' pauses: the same stances and walk
 FACTOR = 2.0  # each single sensor within a factor of two of the paper's figure at its range (issue 23)
 
 
-def realistic_settings(sources: tuple[str, ...] | None = None):
-    """The realistic profile's settings (every source, or only ``sources``) with 1 s pauses."""
+def realistic_settings(sources: tuple[str, ...] | None = None, resolution: tuple[int, int] | None = None):
+    """The realistic profile's settings (every source, or only ``sources``) with 1 s pauses; ``resolution``: the
+    thermal cameras' (:attr:`experiments.tmf.realistic.ThermalOptics.resolution`, with the optics source)."""
     from experiments.tmf.experiment import profile_settings
 
-    return dataclasses.replace(profile_settings("realistic", sources), pause_s=REALISTIC_PAUSE_S)
+    s = dataclasses.replace(profile_settings("realistic", sources), pause_s=REALISTIC_PAUSE_S)
+    if resolution is not None:
+        if s.realistic.optics is None:
+            raise ValueError("--resolution needs the optics source")
+        optics = dataclasses.replace(s.realistic.optics, resolution=resolution)
+        s = dataclasses.replace(s, realistic=dataclasses.replace(s.realistic, optics=optics))
+    return s
 
 
 def paper_single(name: str) -> dict[str, float]:
@@ -313,12 +320,14 @@ def check_realistic_calibration(claim: Claims, progress: bool = True) -> dict[st
 
 
 def check_realistic(claim: Claims, n: int = 24, first: int = 0, progress: bool = True,
-                    json_out: str | None = None, max_ticks: int | None = None) -> dict[str, Any]:
+                    json_out: str | None = None, max_ticks: int | None = None, sources: tuple[str, ...] | None = None,
+                    resolution: tuple[int, int] | None = None) -> dict[str, Any]:
     """``experiment tmf --profile realistic --trials n --pause-s 1``: issue 23's goals (:func:`realistic_claims`)."""
     from app import strict_json
     from experiments.tmf.trials import format_trials, run_trials
 
-    out = run_trials(n, first=first, settings=realistic_settings(), jobs=1, progress=progress, max_ticks=max_ticks)
+    out = run_trials(n, first=first, settings=realistic_settings(sources, resolution), jobs=1, progress=progress,
+                     max_ticks=max_ticks)
     print(format_trials(out))
     print(format_realistic(out))
     if json_out:
@@ -383,12 +392,24 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--plot", metavar="PNG", help="trials: write a picture of every trial's errors")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--json", metavar="FILE", help="realistic, sources: also write the result as JSON")
+    p.add_argument("--sources", metavar="LIST", help="realistic: only these error sources (comma-separated)")
+    p.add_argument("--resolution", metavar="WxH", help="realistic: the thermal cameras' resolution, e.g. 320x240")
     args = p.parse_args(argv)
     claim, progress = Claims(), not args.quiet
     if args.check == "trials":
         check_trials(claim, args.n, args.first, args.plot, progress)
     elif args.check == "realistic":
-        check_realistic(claim, args.n, args.first, progress, args.json)
+        from experiments.tmf.realistic import parse_sources
+
+        try:
+            sources = None if args.sources is None else parse_sources(args.sources)
+            res = None if args.resolution is None else tuple(int(v) for v in args.resolution.lower().split("x"))
+            if res is not None and len(res) != 2:
+                raise ValueError(f"--resolution {args.resolution}: expected WxH")
+        except ValueError as exc:
+            print(exc, file=sys.stderr)
+            return 2
+        check_realistic(claim, args.n, args.first, progress, args.json, sources=sources, resolution=res)
     elif args.check == "sources":
         check_sources(claim, args.n, args.first, progress, args.json)
     else:

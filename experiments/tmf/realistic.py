@@ -116,7 +116,9 @@ class ThermalOptics:
     more already, so it adds only what it lacks. ``fpn_k`` / ``column_fpn_k``: the fixed-pattern (spatial) noise
     left after the shutter's flat-field correction, per pixel and per column, of the order of the NETD (a pattern
     drawn once per camera and trial). ``resolution``: None keeps 640 x 480 (the paper's images); (320, 240) a
-    Boson-320 / A325 class core; (160, 120) a Lepton, the stress case.
+    Boson-320 / A325 class core; (160, 120) a Lepton, the stress case. Below 640 x 480 the ring camera's
+    heated-board views show the thesis's 50 mm squares too small for the corner detector, so a lower resolution
+    runs without the ``calibration`` source only.
     """
 
     lens_mtf_nyquist: float = 0.3
@@ -332,8 +334,12 @@ def lab_calibration(seed: int, cal: LabCalibration, i_left, i_right, i_omni, bas
     right = dataclasses.replace(i_right, fx=float(P2[0, 0]), fy=float(P2[1, 1]), cx=float(P2[0, 2]),
                                 cy=float(P2[1, 2]))
     b_est = float(-P2[0, 3] / P2[0, 0])
-    o_views = omni_views(cal.views, 60000 + int(seed), cam=_omni_truth(i_omni), look=look,
-                         tape_sd_m=cal.tape_sd_m)
+    try:
+        o_views = omni_views(cal.views, 60000 + int(seed), cam=_omni_truth(i_omni), look=look,
+                             tape_sd_m=cal.tape_sd_m)
+    except RuntimeError as exc:  # a small ring image shows the thesis's board's squares below ~7 px
+        raise ValueError(f"ThermalOptics.resolution: the {i_omni.width}x{i_omni.height} ring camera cannot be "
+                         f"calibrated on the thesis's board ({exc}); switch the calibration source off") from None
     o_out, o_cal = calibrate("omni", o_views.as_input(source=f"tmf realistic, seed {seed}"))
     co = o_cal.camera()
     omni = dataclasses.replace(i_omni, fx=float(co.K[0, 0]), fy=float(co.K[1, 1]), cx=float(co.K[0, 2]),
