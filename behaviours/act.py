@@ -38,7 +38,7 @@ from behaviours.context import (
 )
 from perception.avoidance import ADJUST, CLEAR, SLOW, STEER, AvoidEscalation, safe_speed, stopping_distance
 from perception.mapping.planner import PlannerConfig, Replanner
-from perception.obstacles import path_distance
+from perception.obstacles import path_distance, world_to_body_xy
 from perception.target_state import LOST, expected_position
 
 Status = py_trees.common.Status
@@ -549,9 +549,7 @@ class AvoidObstacles(MissionBehaviour):
         grid = self.get(MAP_GRID)
         if grid is not None:
             world = grid.occupied_within(pose[:2], length_m + self.ctx.obstacle_config.robot_radius_m + 0.5)
-            c, s = math.cos(pose[2]), math.sin(pose[2])
-            d = world - np.asarray(pose[:2], dtype=np.float64)
-            parts.append(np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1))
+            parts.append(world_to_body_xy(world, pose))
         pts = np.concatenate(parts) if parts else np.zeros((0, 2))
         if len(pts) == 0:
             return math.inf

@@ -355,11 +355,16 @@ class ObstacleMemory:
     def _body(self, keys: list[tuple[int, int]], pose) -> np.ndarray:
         if not keys:
             return np.zeros((0, 2))
-        world = (np.array(keys, dtype=np.float64) + 0.5) * self.cell_m
-        x, y, th = (float(v) for v in pose)
-        c, s = math.cos(th), math.sin(th)
-        dx, dy = world[:, 0] - x, world[:, 1] - y
-        return np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
+        return world_to_body_xy((np.array(keys, dtype=np.float64) + 0.5) * self.cell_m, pose)
+
+
+def world_to_body_xy(world_xy: np.ndarray, pose) -> np.ndarray:
+    """World points (N, 2) in the body frame of a robot at planar ``pose`` [x, y, theta], (N, 2)."""
+    world_xy = np.asarray(world_xy, dtype=np.float64).reshape(-1, 2)
+    x, y, th = (float(v) for v in pose)
+    c, s = math.cos(th), math.sin(th)
+    dx, dy = world_xy[:, 0] - x, world_xy[:, 1] - y
+    return np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
 
 
 def corridor_distance(points_body: np.ndarray, width_m: float, min_points: int = 2) -> float:
