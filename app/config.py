@@ -130,6 +130,8 @@ class RecoveryConfig:
     search_yaw_rate_rps: float = 0.7
     search_s: float = 14.0  # the whole search (left, right, wide sweep)
     attempts: int = 1  # go to the last known position and search this many times before holding "lost"
+    # ... then keep watching: turn in place at this rate (one turn in 21 s) until it shows up again; 0 holds still
+    lost_yaw_rps: float = 0.3
     # drive there along the shortest path on the map (perception.mapping.planner), kept plan_clearance_m off
     # what the map shows occupied, re-planned every replan_s, steering at the point lookahead_m on along it
     plan: bool = True
@@ -358,6 +360,7 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "recovery.predict_s": (0, 600, False),
     "recovery.max_speed_mps": (0, 10, False), "recovery.search_angle_deg": (0, 180, False),
     "recovery.search_yaw_rate_rps": (0, 20, _POS), "recovery.search_s": (0, 3600, False),
+    "recovery.lost_yaw_rps": (0, 20, False),
     "recovery.attempts": (1, 100, False), "recovery.plan_clearance_m": (0, 10, False),
     "recovery.replan_s": (0, 600, _POS), "recovery.lookahead_m": (0, 100, _POS),
     # localisation_timeout_s 1e9: how a rig waives it (app.rig)

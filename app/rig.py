@@ -436,7 +436,8 @@ def _mission(raw: Any, rig_name: str, rate_hz: float | None, cameras: list[Camer
     return dataclasses.replace(
         cfg, follow=dataclasses.replace(f, max_speed_mps=min(f.max_speed_mps, drive.max_linear_mps),
                                         max_yaw_rate_rps=min(f.max_yaw_rate_rps, drive.max_angular_rps)),
-        recovery=dataclasses.replace(r, search_yaw_rate_rps=min(r.search_yaw_rate_rps, drive.max_angular_rps)),
+        recovery=dataclasses.replace(r, search_yaw_rate_rps=min(r.search_yaw_rate_rps, drive.max_angular_rps),
+                                     lost_yaw_rps=min(r.lost_yaw_rps, drive.max_angular_rps)),
         avoid=dataclasses.replace(a, back_off_speed_mps=min(a.back_off_speed_mps, drive.max_linear_mps)))
 
 

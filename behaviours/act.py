@@ -124,9 +124,15 @@ class Follow(MissionBehaviour):
              FLEET_ASSIGNMENT, MAP_GRID, CLOCK)
     WRITES = (CMD_VELOCITY, MODE, RECOVERY_PATH)
 
+    GIVE_PASS_GAP_S = 0.5
+
     def __init__(self, name: str, ctx) -> None:
         super().__init__(name, ctx)
         self.route = _replanner(ctx.config.recovery)
+        # the side of the target's line a step aside keeps to, once chosen, and when it last stepped (Follow
+        # returns each tick, so py_trees re-initialises it each tick: the pass is timed on the mission clock)
+        self.give_side: float | None = None
+        self.give_t = -math.inf
 
     def round_obstacle(self, pose: np.ndarray, xy, rng: float, standoff: float) -> np.ndarray | None:
         """Where to steer for a target out of sight behind what the map shows occupied: a point on the shortest
@@ -174,7 +180,22 @@ class Follow(MissionBehaviour):
     def give_way(self, pose: np.ndarray, xy) -> float:
         """Sideways speed (body frame, positive left) that steps the robot out of the line of a target walking at
         it: one that turns back along its way would walk into the robot, which cannot back away as fast as a
-        person walks; 0 when the target will pass clear, is slow, or far off in time (a holonomic base only)."""
+        person walks; 0 when the target will pass clear, is slow, or far off in time (a holonomic base only).
+
+        The side is chosen once for a pass (:attr:`give_side`) and kept until the step is over: near a head-on
+        line the side of it the robot is on flips with the velocity's noise, and a step that turns back at the
+        last moment walks into the target."""
+        now = float(self.get(CLOCK, 0.0))
+        if now - self.give_t > self.GIVE_PASS_GAP_S:  # a step this long ago belonged to another pass
+            self.give_side = None
+        vy = self._step_aside(pose, xy)
+        if vy == 0.0:
+            self.give_side = None
+        else:
+            self.give_t = now
+        return vy
+
+    def _step_aside(self, pose: np.ndarray, xy) -> float:
         f = self.ctx.config.follow
         vel = self.get(TARGET_VELOCITY)
         if f.give_way_mps <= 0.0 or vel is None:
@@ -192,9 +213,17 @@ class Follow(MissionBehaviour):
         if miss >= f.give_way_clearance_m:
             return 0.0
         side = 1.0 if cross >= 0.0 else -1.0  # step further to the side of its line the robot is on
+        # ... the side chosen for this pass, unless the robot is now well over on the other one
+        if self.give_side is not None and (side == self.give_side or miss < 0.5 * f.give_way_clearance_m):
+            side = self.give_side
+            miss = cross * side / math.sqrt(speed2)  # negative: still on the other side
+        self.give_side = side
         normal = side * np.array([-v[1], v[0]]) / math.sqrt(speed2)
         lateral = -math.sin(pose[2]) * normal[0] + math.cos(pose[2]) * normal[1]  # its body-frame y part
-        return f.give_way_mps * (1.0 - miss / f.give_way_clearance_m) * lateral
+        # as fast as clears its line in the time left, and at least in proportion to how near it passes
+        need = (f.give_way_clearance_m - miss) / max(closest_in, 1e-3)
+        scale = max(1.0 - miss / f.give_way_clearance_m, need / f.give_way_mps)
+        return f.give_way_mps * min(1.0, scale) * lateral
 
     def update(self) -> Status:
         f = self.ctx.config.follow
@@ -362,9 +391,10 @@ def _replanner(r) -> Replanner:
 
 class Search(TimedStage):
     """Turn by the search angle to the side where the target should be now, then the other way past the start by
-    the same angle, then sweep all round. Fails when the sweep is done or its time is up without the target (the
-    attempt failed: Recover retries or gives up); while it runs, Decide's FollowTarget branch takes over the
-    moment the target is back.
+    the same angle, then sweep all round. Where the target should be lies farther round than the search angle
+    (it walked past the robot): turn as far as faces it, then on round the same way. Fails when the sweep is
+    done or its time is up without the target (the attempt failed: Recover retries or gives up); while it runs,
+    Decide's FollowTarget branch takes over the moment the target is back.
 
     The first side: the side of the robot's heading where the target should be now (:func:`expected_target`: its
     last measured position carried on at its last velocity); after GoToLastKnown the robot stands by where the
@@ -382,6 +412,7 @@ class Search(TimedStage):
         super().initialise()
         self.start_heading = None
         self.sign, self.why = 1.0, ""
+        self.first_angle = math.radians(self.ctx.config.recovery.search_angle_deg)
         self.phase = 0
         self.turned = 0.0
         self.last_heading = None
@@ -393,28 +424,29 @@ class Search(TimedStage):
             return Status.FAILURE
         pose = self.get(ROBOT_POSE)
         heading = float(pose[2])
+        a = math.radians(r.search_angle_deg)
         if self.start_heading is None:
             self.start_heading = self.last_heading = heading
-            self.sign = self._first_side(pose, math.radians(r.search_angle_deg))
+            self.sign = self._first_side(pose, a)
         self.turned += _wrap(heading - self.last_heading)
         self.last_heading = heading
-        a = math.radians(r.search_angle_deg)
-        # first side, other side, then a full sweep
-        targets = tuple(self.sign * g for g in (a, -a, -a + 2 * math.pi))
-        while self.phase < len(targets):
-            goal = targets[self.phase]
-            direction = self.sign * (1.0 if self.phase != 1 else -1.0)
-            if (goal - self.turned) * direction > 0.03:
+        sides = ("left", "right") if self.sign > 0 else ("right", "left")
+        if self.first_angle > a + 1e-9:  # turned to face it, behind: then on round the same way
+            phases = ((self.first_angle, 1.0, sides[0]), (self.first_angle + 2 * math.pi - a, 1.0, "wide sweep"))
+        else:  # first side, other side past the start, then a full sweep
+            phases = ((a, 1.0, sides[0]), (-a, -1.0, sides[1]), (2 * math.pi - a, 1.0, "wide sweep"))
+        while self.phase < len(phases):
+            goal, way, _ = phases[self.phase]
+            if (self.sign * goal - self.turned) * self.sign * way > 0.03:
                 break
             self.phase += 1
-        if self.phase >= len(targets):
+        if self.phase >= len(phases):
             self.feedback_message = "searched all round"
             return Status.FAILURE
-        direction = self.sign * (1.0 if self.phase != 1 else -1.0)
-        self.set(CMD_VELOCITY, (0.0, 0.0, direction * r.search_yaw_rate_rps))
+        _, way, label = phases[self.phase]
+        self.set(CMD_VELOCITY, (0.0, 0.0, self.sign * way * r.search_yaw_rate_rps))
         self.set(MODE, "searching")
-        sides = ("left", "right") if self.sign > 0 else ("right", "left")
-        self.feedback_message = (*sides, "wide sweep")[self.phase] + self.why
+        self.feedback_message = label + self.why
         return Status.RUNNING
 
     def expected_bearing(self, pose) -> tuple[float | None, str]:
@@ -426,11 +458,14 @@ class Search(TimedStage):
         return body_frame(pose, xy)[1], " (where it was heading)" if carried else " (toward the last known position)"
 
     def _first_side(self, pose, angle: float) -> float:
-        """+1 (left first) or -1; see the class docstring."""
+        """+1 (left first) or -1, and :attr:`first_angle`; see the class docstring."""
         bearing, why = self.expected_bearing(pose)
         sign, self.why = 1.0, ""
+        self.first_angle = angle
         if bearing is not None and abs(bearing) >= math.radians(self.SIDE_DEG):
             sign, self.why = (1.0 if bearing > 0 else -1.0), why
+            # a target that walked past the robot is behind it: the first turn goes as far as faces it
+            self.first_angle = max(angle, abs(bearing))
         grid = self.get(MAP_GRID)
         if grid is None:
             return sign
@@ -442,6 +477,7 @@ class Search(TimedStage):
             blocked[side] = grid.occupied_along(pose[:2], end)
         if blocked[sign] and not blocked[-sign]:
             self.why = f" (wall on the {'left' if sign > 0 else 'right'})"
+            self.first_angle = angle
             return -sign
         return sign
 
@@ -456,7 +492,9 @@ class RecoveryAttempt(MissionBehaviour):
 
 
 class HoldLost(MissionBehaviour):
-    """Every recovery attempt failed: say so (mode ``lost``), and hold still until the target shows up again."""
+    """Every recovery attempt failed: say so (mode ``lost``), and keep watching until the target shows up again:
+    turn slowly in place (``recovery.lost_yaw_rps``; 0 holds still). A person who walked off in a room comes
+    back round, often behind the robot; a turn in place sweeps no more floor than the robot stands on."""
 
     WRITES = (CMD_VELOCITY, MODE, TARGET_STATUS)
 
@@ -464,10 +502,12 @@ class HoldLost(MissionBehaviour):
         self.ctx.counters.lost_events += 1
 
     def update(self) -> Status:
-        self.set(CMD_VELOCITY, STOP)
+        rate = self.ctx.config.recovery.lost_yaw_rps
+        self.set(CMD_VELOCITY, (0.0, 0.0, rate) if rate > 0.0 else STOP)
         self.set(MODE, "lost")
         self.set(TARGET_STATUS, LOST)
-        self.feedback_message = "target lost; holding still"
+        self.feedback_message = f"target lost; turning in place at {rate:.2f} rad/s" if rate > 0.0 else \
+            "target lost; holding still"
         return Status.RUNNING
 
 

@@ -26,7 +26,7 @@
         │   │   └── RecoverOrHold (selector, memory)
         │   │       ├── Retry x recovery.attempts
         │   │       │   └── Attempt (sequence, memory): RecoveryAttempt -> GoToLastKnown -> Search
-        │   │       └── HoldLost              every attempt failed: mode "lost", hold still
+        │   │       └── HoldLost              every attempt failed: mode "lost", turn slowly in place
         │   └── WaitForTarget (hold still, "detecting")
         └── AvoidObstacles            filter on the chosen command; perception.avoidance's escalation
 

@@ -239,6 +239,11 @@ class AppearanceModel:
     on 95 % of pairs (median 0.77) and other people at most 0.26, so real colours are less saturated and a
     real person's look varies more. ``threshold = 0.4`` sits between both.
     The pHash part alone hardly separates two people (0.56 against 0.62), so it weighs 0.2.
+
+    A box the frame cuts off at the top or bottom (a person nearer than fits in view) is compared as the whole
+    body's box behind it (:meth:`body_box`, from the learnt height-to-width ratio), so that the histogram covers
+    the same part of the body as the one learnt. In the simulator's walking family (seed 13, ten scenarios) the
+    true target's cut-off detections scored under the threshold on 229 of 336 frames without it.
     """
 
     def __init__(self, rate: float = 0.05, threshold: float = 0.4, inner: float = 0.6,
@@ -255,14 +260,37 @@ class AppearanceModel:
         self.hue_bins, self.sat_bins, self.hist_weight = hue_bins, sat_bins, float(hist_weight)
         self.hist: np.ndarray | None = None  # hue x sat, sums to 1
         self.bit_mean: np.ndarray | None = None  # running mean of the 64 hash bits
+        self.aspect: float | None = None  # height / width of the whole target's box (rate-weighted)
         self.n_learnt = 0
 
     @property
     def learnt(self) -> bool:
         return self.hist is not None
 
+    @staticmethod
+    def _cut(frame: np.ndarray, box: Box) -> tuple[bool, bool]:
+        """Is the box cut off by the top, the bottom of the frame?"""
+        return float(box[1]) <= 1.0, float(box[1]) + float(box[3]) >= frame.shape[0] - 1.0
+
+    def body_box(self, frame: np.ndarray, box: Box | None) -> Box | None:
+        """The whole target's box behind a box the frame cuts off at the top or bottom, from the width and the
+        learnt height-to-width ratio: a target nearer than fits in view shows its middle only, and the inner part
+        of the cut box is then another part of the body (the legs, not the torso) than the one learnt."""
+        if box is None or self.aspect is None:
+            return box
+        x, y, w, h = (float(v) for v in box)
+        top, bottom = self._cut(frame, box)
+        full = w * self.aspect
+        if not (top or bottom) or not math.isfinite(full) or h >= full:
+            return box
+        if top and bottom:
+            y = y + h / 2.0 - full / 2.0
+        elif top:
+            y = y + h - full
+        return x, y, w, full
+
     def _hist(self, frame: np.ndarray, box: Box | None) -> np.ndarray | None:
-        patch = crop(_check_image(frame, "AppearanceModel"), box, self.inner)
+        patch = crop(_check_image(frame, "AppearanceModel"), self.body_box(frame, box), self.inner)
         if patch is None:
             return None
         if patch.ndim == 2:
@@ -291,6 +319,9 @@ class AppearanceModel:
         if hist is None or h is None:
             return False
         r = self.rate if rate is None else float(rate)
+        w, bh = float(box[2]), float(box[3])
+        if not any(self._cut(frame, box)) and w > 0.0:
+            self.aspect = bh / w if self.aspect is None else (1 - r) * self.aspect + r * bh / w
         if self.hist is None or self.bit_mean is None:
             self.hist, self.bit_mean = hist, self._bits(h)
         else:

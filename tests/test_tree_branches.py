@@ -72,7 +72,8 @@ def test_lost_target_goes_to_last_known_position_then_searches_then_reports_lost
     assert np.linalg.norm(at_search - [4.0, 3.0]) < np.linalg.norm(start - [4.0, 3.0]), "drove toward it"
     yaw_rates = [abs(ln["cmd"][2]) for ln in lines[first["searching"]:first["lost"]]]
     assert min(yaw_rates) > 0.3, "turns while searching"
-    assert all(ln["cmd"] == [0.0, 0.0, 0.0] for ln in lines[first["lost"]:]), "holds still once lost"
+    lost_turn = [0.0, 0.0, 0.3]  # recovery.lost_yaw_rps: it keeps watching, turning in place
+    assert all(ln["cmd"] == lost_turn for ln in lines[first["lost"] + 1:]), "turns in place once lost"
     assert out["collisions"] == 0
 
 

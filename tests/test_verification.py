@@ -257,3 +257,48 @@ def test_appearance_model_checks_its_config():
                       ({"hue_bins": 1}, "hue_bins"), ({"hist_weight": 2}, "hist_weight")):
         with pytest.raises(ValueError, match=f"AppearanceModel.{field}"):
             AppearanceModel(**kw)
+
+
+# -- appearance of a target nearer than fits in view -------------------------------------------------------------
+def _figure(shirt, trousers, scale: float, top: float, size=(480, 640)) -> tuple[np.ndarray, tuple]:
+    """A standing figure (head, shirt, trousers: 0.15 / 0.4 / 0.45 of its height, 0.3 of it wide) on a grey
+    floor and wall, ``scale`` pixels per unit height, its head's top at row ``top`` (above the frame when < 0)."""
+    img = np.full((*size, 3), 120, np.uint8)
+    img[size[0] * 2 // 3:] = (90, 100, 110)
+    h, w = scale, 0.3 * scale
+    x = size[1] / 2 - w / 2
+    for y0, y1, colour in ((0.0, 0.15, (150, 170, 220)), (0.15, 0.55, shirt), (0.55, 1.0, trousers)):
+        r0, r1 = int(round(top + y0 * h)), int(round(top + y1 * h))
+        img[max(r0, 0):max(min(r1, size[0]), 0), int(x):int(x + w)] = colour
+    box_top = max(top, 0.0)
+    return img, (x, box_top, w, min(top + h, size[0]) - box_top)
+
+
+def test_body_box_extends_a_box_cut_off_by_the_frame():
+    model = AppearanceModel()
+    frame = np.zeros((480, 640, 3), np.uint8)
+    assert model.body_box(frame, (10.0, 0.0, 100.0, 300.0)) == (10.0, 0.0, 100.0, 300.0), "nothing learnt yet"
+    model.aspect = 3.0
+    assert model.body_box(frame, (10.0, 50.0, 100.0, 200.0)) == (10.0, 50.0, 100.0, 200.0), "not cut off"
+    assert model.body_box(frame, (10.0, 0.0, 100.0, 200.0)) == (10.0, -100.0, 100.0, 300.0), "cut at the top"
+    assert model.body_box(frame, (10.0, 300.0, 100.0, 180.0)) == (10.0, 300.0, 100.0, 300.0), "at the bottom"
+    assert model.body_box(frame, (10.0, 0.0, 100.0, 480.0)) == (10.0, 0.0, 100.0, 480.0), "already as tall"
+    assert model.body_box(frame, (10.0, 0.0, 200.0, 480.0)) == (10.0, -60.0, 200.0, 600.0), "cut at both"
+
+
+def test_a_target_nearer_than_fits_in_view_still_looks_like_itself():
+    """Learnt whole at 3 m, seen at 1 m with its head and half its shirt above the frame: the inner part of the
+    cut box is mostly trousers, the learnt one mostly shirt. Compared as the whole body behind the cut box it
+    matches; a person in other clothes at the same range does not."""
+    red, blue, green, black = (40, 40, 200), (160, 60, 30), (40, 170, 40), (30, 30, 30)
+    model = AppearanceModel()
+    far, box = _figure(red, blue, 240.0, 100.0)
+    assert model.learn(far, box) and model.aspect == pytest.approx(1 / 0.3, rel=0.01)
+    near, near_box = _figure(red, blue, 720.0, -300.0)
+    assert near_box[1] == 0.0, "cut off at the top"
+    other, other_box = _figure(green, black, 720.0, -300.0)
+    assert model.matches(near, near_box), model.similarity(near, near_box)
+    assert not model.matches(other, other_box), model.similarity(other, other_box)
+    whole = model.similarity(near, near_box)
+    model.aspect = None  # compared as the cut box is
+    assert model.similarity(near, near_box) < whole - 0.1

@@ -275,12 +275,44 @@ def test_a_target_walking_at_the_robot_makes_it_step_aside_to_its_own_side(make_
     f = ctx.config.follow
     # 1.2 m ahead, walking straight back at the robot at 1 m/s, its line 0.2 m to the robot's right
     _, cmd, mode, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(1.2, -0.2), TARGET_VELOCITY: velocity(-1.0, 0.0)})
-    assert mode == "giving_way" and cmd[1] == pytest.approx(f.give_way_mps * (1 - 0.2 / f.give_way_clearance_m))
+    # it reaches the robot in 1.2 s: clearing its line by give_way_clearance_m in that time takes 0.5 m/s
+    need = (f.give_way_clearance_m - 0.2) / 1.2
+    assert mode == "giving_way" and cmd[1] == pytest.approx(min(f.give_way_mps, need))
     assert cmd[0] < 0.0, "and backs away"
     # facing +y (the same geometry turned a quarter): the step is still to the robot's left, its body +y
     _, cmd, _, _ = follow(ctx, pose=(0.0, 0.0, math.pi / 2),
                           **{TARGET_ESTIMATE: estimate(0.2, 1.2), TARGET_VELOCITY: velocity(0.0, -1.0)})
     assert cmd[1] > 0.3
+
+
+def test_a_far_target_walking_at_the_robot_makes_it_step_aside_in_proportion(make_ctx) -> None:
+    """With time to spare the step is what the miss asks for, not less: the prediction three seconds out is
+    uncertain, and a late step has to be fast."""
+    ctx = make_ctx()
+    f = ctx.config.follow
+    _, cmd, _, _ = follow(ctx, **{TARGET_ESTIMATE: estimate(2.8, -0.2), TARGET_VELOCITY: velocity(-1.0, 0.0)})
+    assert cmd[1] == pytest.approx(f.give_way_mps * (1 - 0.2 / f.give_way_clearance_m))
+
+
+def test_the_side_of_a_step_aside_is_kept_for_the_whole_pass(make_ctx) -> None:
+    """A target walking nearly head-on: its line wobbles from one side of the robot to the other with the
+    velocity's noise. The step keeps to the side it chose first, and ends once the target will pass clear."""
+    ctx = make_ctx()
+    node = Follow("Follow", ctx)
+    board = Board(ctx)
+    board[ROBOT_POSE] = np.array((0.0, 0.0, 0.0))
+    steps = []
+    for x, y in ((1.6, -0.05), (1.4, 0.05), (1.2, -0.03), (1.0, 0.06)):
+        board.write(**{TARGET_ESTIMATE: estimate(x, y), TARGET_VELOCITY: velocity(-1.0, 0.0)})
+        tick(node)
+        steps.append(board[CMD_VELOCITY][1])
+    assert steps[0] > 0.3 and all(s > 0.3 for s in steps), steps  # left first (its line is to the right), kept
+    board.write(**{TARGET_ESTIMATE: estimate(1.0, 1.2), TARGET_VELOCITY: velocity(-1.0, 0.0)})  # clear now
+    tick(node)
+    assert board[CMD_VELOCITY][1] == 0.0 and node.give_side is None
+    board.write(**{TARGET_ESTIMATE: estimate(1.2, 0.05), TARGET_VELOCITY: velocity(-1.0, 0.0)})  # a new pass
+    tick(node)
+    assert board[CMD_VELOCITY][1] < -0.3, "a new pass chooses its side afresh"
 
 
 @pytest.mark.parametrize(("xy", "vxy"), [

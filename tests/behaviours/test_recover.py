@@ -237,7 +237,8 @@ def test_search_turns_left_then_right_then_sweeps_all_round(make_ctx) -> None:
     ctx = make_ctx()
     r = ctx.config.recovery
     node = Search("Search", ctx)
-    board = lost_board(ctx, pose=(1.0, 2.0, 3.0))  # heading near +pi: the sweep crosses the wrap
+    # heading near +pi: the sweep crosses the wrap; the last known position straight ahead: left first
+    board = lost_board(ctx, last_known=(-3.0, 2.5), pose=(1.0, 2.0, 3.0))
     board[MAP_GRID] = None
     samples, status, t = sweep(board, node)
     assert status == Status.FAILURE and node.feedback_message == "searched all round"
@@ -249,6 +250,34 @@ def test_search_turns_left_then_right_then_sweeps_all_round(make_ctx) -> None:
     assert max(turned[: len(turned) // 3]) == pytest.approx(a, abs=0.07)  # left by the search angle
     assert min(turned) == pytest.approx(-a, abs=0.07)  # right past the start by as much
     assert turned[-1] == pytest.approx(2 * math.pi - a, abs=0.07)  # then all round
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_search_first_faces_a_target_that_walked_past_the_robot(make_ctx, side: float) -> None:
+    """Last measured 1 m to the side, walking on behind the robot: where it should be now is some 150 degrees
+    round. The first turn goes as far as faces that, then the sweep goes on round the same way: turning back by
+    the search angle would look where it is not."""
+    ctx = make_ctx()
+    r = ctx.config.recovery
+    node = Search("Search", ctx)
+    board = lost_board(ctx, last_known=(0.0, side * 1.0))
+    board[MAP_GRID] = None
+    board[TARGET_LAST_VELOCITY] = (np.array([-1.2, 0.0]), np.eye(2) * 0.01)
+    at(board, 1.5)  # lost at t 0, 1.5 s ago: 1.8 m on behind
+    expected = math.atan2(side * 1.0, -1.8)
+    turned, t, phases = 0.0, 1.5, {}
+    while tick_at(board, node, t) == Status.RUNNING:
+        phases.setdefault(node.feedback_message, turned)  # how far it had turned when each phase began
+        wz = board[CMD_VELOCITY][2]
+        assert math.copysign(1.0, wz) == side, "one way all along"
+        drive(board, 0.05)
+        turned += wz * 0.05
+        t += 0.05
+    first = "left" if side > 0 else "right"
+    assert list(phases) == [first + " (where it was heading)", "wide sweep (where it was heading)"]
+    assert phases["wide sweep (where it was heading)"] == pytest.approx(expected, abs=0.07)  # faced it first
+    assert turned == pytest.approx(side * (abs(expected) + 2 * math.pi - math.radians(r.search_angle_deg)), abs=0.07)
+    assert node.feedback_message == "searched all round" and t - 1.5 <= r.search_s
 
 
 def test_search_feedback_names_each_phase(make_ctx) -> None:
@@ -337,7 +366,7 @@ def test_search_fails_when_its_time_is_up(make_ctx) -> None:
 
 
 # ------------------------------------------------------------------------------------------------ HoldLost
-def test_hold_lost_holds_still_reports_lost_and_counts_the_loss_once(make_ctx) -> None:
+def test_hold_lost_turns_in_place_reports_lost_and_counts_the_loss_once(make_ctx) -> None:
     ctx = make_ctx()
     node = HoldLost("HoldLost", ctx)
     board = lost_board(ctx)
@@ -345,10 +374,20 @@ def test_hold_lost_holds_still_reports_lost_and_counts_the_loss_once(make_ctx) -
     for k in range(5):
         at(board, k * DT)
         assert tick(node) == Status.RUNNING
-        assert board[CMD_VELOCITY] == STOP and board[MODE] == "lost" and board[TARGET_STATUS] == "lost"
-    assert ctx.counters.lost_events == 1
+        assert board[MODE] == "lost" and board[TARGET_STATUS] == "lost"
+        assert board[CMD_VELOCITY] == (0.0, 0.0, ctx.config.recovery.lost_yaw_rps), "turning in place, watching"
+    assert ctx.counters.lost_events == 1 and ctx.config.recovery.lost_yaw_rps > 0.0
     node.stop(Status.INVALID)  # preempted (the target came back), then lost again
     assert tick(node) == Status.RUNNING and ctx.counters.lost_events == 2
+
+
+def test_hold_lost_holds_still_with_no_lost_turn(make_ctx) -> None:
+    ctx = make_ctx({"recovery": {"lost_yaw_rps": 0.0}})
+    node = HoldLost("HoldLost", ctx)
+    board = lost_board(ctx)
+    at(board, 0.0)
+    assert tick(node) == Status.RUNNING
+    assert board[CMD_VELOCITY] == STOP and node.feedback_message == "target lost; holding still"
 
 
 # ------------------------------------------------------------------------------------------------ Recover
@@ -393,7 +432,7 @@ def test_recover_one_attempt_goes_to_last_known_then_searches_then_holds(make_ct
     assert first(log, "lost") == 22.5  # search_s (14) after the search began
     assert all(e[1] == Status.RUNNING for e in log)  # HoldLost runs until the target is back
     assert ctx.counters.recovery_attempts == 1 and ctx.counters.lost_events == 1
-    assert board[CMD_VELOCITY] == STOP and board[TARGET_STATUS] == "lost"
+    assert board[CMD_VELOCITY] == (0.0, 0.0, ctx.config.recovery.lost_yaw_rps) and board[TARGET_STATUS] == "lost"
 
 
 def test_recover_drives_to_last_known_arrives_sweeps_and_holds(make_ctx) -> None:
