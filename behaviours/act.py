@@ -186,44 +186,42 @@ class Follow(MissionBehaviour):
         line the side of it the robot is on flips with the velocity's noise, and a step that turns back at the
         last moment walks into the target."""
         now = float(self.get(CLOCK, 0.0))
-        if now - self.give_t > self.GIVE_PASS_GAP_S:  # a step this long ago belonged to another pass
-            self.give_side = None
-        vy = self._step_aside(pose, xy)
-        if vy == 0.0:
-            self.give_side = None
-        else:
+        kept = self.give_side if now - self.give_t <= self.GIVE_PASS_GAP_S else None  # else another pass
+        vy, side = self._step_aside(pose, xy, kept)
+        self.give_side = side if vy != 0.0 else None
+        if vy != 0.0:
             self.give_t = now
         return vy
 
-    def _step_aside(self, pose: np.ndarray, xy) -> float:
+    def _step_aside(self, pose: np.ndarray, xy, kept: float | None) -> tuple[float, float | None]:
+        """(sideways speed, the side of the target's line it steps to), keeping to ``kept`` if that is set."""
         f = self.ctx.config.follow
         vel = self.get(TARGET_VELOCITY)
         if f.give_way_mps <= 0.0 or vel is None:
-            return 0.0
+            return 0.0, None
         v = np.asarray(vel[0], dtype=float)
         speed2 = float(v @ v)
         if speed2 < 0.3 ** 2:
-            return 0.0
+            return 0.0, None
         rel = np.asarray(pose[:2], dtype=float) - np.asarray(xy, dtype=float)  # target to robot
         closest_in = float(rel @ v) / speed2
         if not 0.0 < closest_in <= f.give_way_horizon_s:
-            return 0.0
+            return 0.0, None
         cross = float(v[0] * rel[1] - v[1] * rel[0])
         miss = abs(cross) / math.sqrt(speed2)
         if miss >= f.give_way_clearance_m:
-            return 0.0
+            return 0.0, None
         side = 1.0 if cross >= 0.0 else -1.0  # step further to the side of its line the robot is on
         # ... the side chosen for this pass, unless the robot is now well over on the other one
-        if self.give_side is not None and (side == self.give_side or miss < 0.5 * f.give_way_clearance_m):
-            side = self.give_side
+        if kept is not None and (side == kept or miss < 0.5 * f.give_way_clearance_m):
+            side = kept
             miss = cross * side / math.sqrt(speed2)  # negative: still on the other side
-        self.give_side = side
         normal = side * np.array([-v[1], v[0]]) / math.sqrt(speed2)
         lateral = -math.sin(pose[2]) * normal[0] + math.cos(pose[2]) * normal[1]  # its body-frame y part
         # as fast as clears its line in the time left, and at least in proportion to how near it passes
         need = (f.give_way_clearance_m - miss) / max(closest_in, 1e-3)
         scale = max(1.0 - miss / f.give_way_clearance_m, need / f.give_way_mps)
-        return f.give_way_mps * min(1.0, scale) * lateral
+        return f.give_way_mps * min(1.0, scale) * lateral, side
 
     def update(self) -> Status:
         f = self.ctx.config.follow
