@@ -319,8 +319,9 @@ class AppearanceModel:
         if hist is None or h is None:
             return False
         r = self.rate if rate is None else float(rate)
-        w, bh = float(box[2]), float(box[3])
-        if not any(self._cut(frame, box)) and w > 0.0:
+        x, w, bh = float(box[0]), float(box[2]), float(box[3])
+        sides_cut = x <= 1.0 or x + w >= frame.shape[1] - 1.0  # its width then is not the body's
+        if not any(self._cut(frame, box)) and not sides_cut and w > 0.0:
             self.aspect = bh / w if self.aspect is None else (1 - r) * self.aspect + r * bh / w
         if self.hist is None or self.bit_mean is None:
             self.hist, self.bit_mean = hist, self._bits(h)

@@ -294,6 +294,11 @@ def test_a_target_nearer_than_fits_in_view_still_looks_like_itself():
     model = AppearanceModel()
     far, box = _figure(red, blue, 240.0, 100.0)
     assert model.learn(far, box) and model.aspect == pytest.approx(1 / 0.3, rel=0.01)
+    half = (0.0, box[1], box[2] / 2, box[3])  # half out of the frame at the left: its width is not the body's
+    shifted = np.roll(far, -int(box[0] + box[2] / 2), axis=1)
+    assert model.learn(shifted, half, rate=1.0) and model.aspect == pytest.approx(1 / 0.3, rel=0.01)
+    model = AppearanceModel()
+    assert model.learn(far, box)
     near, near_box = _figure(red, blue, 720.0, -300.0)
     assert near_box[1] == 0.0, "cut off at the top"
     other, other_box = _figure(green, black, 720.0, -300.0)
